@@ -1,0 +1,58 @@
+# ch6 task runner. Every target creates the pinned environment in .venv first (from
+# requirements/constraints.txt), so each works on a fresh machine with only python3.
+
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: help env book test unit nbval execute bench clean lock
+
+help:
+	@echo "make book     build the HTML book into _build/html (warnings are errors)"
+	@echo "make test     unit tests + nbval (strict) over every notebook + the book build"
+	@echo "make execute  re-execute the notebooks in place, each in a fresh kernel"
+	@echo "make bench    ODE4 through solve_ivp against a bare numpy RK4 loop"
+	@echo "make clean    remove _build/ and caches"
+
+$(STAMP): pyproject.toml requirements/constraints.txt
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt pip
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt -e ".[test,book]"
+	@touch $@
+
+env: $(STAMP)
+
+book: $(STAMP)
+	$(BIN)/jupyter-book build . --warningiserror --nitpick --keep-going
+	@echo "Book: _build/html/index.html"
+
+unit: $(STAMP)
+	$(BIN)/python -m pytest src tests
+
+nbval: $(STAMP)
+	$(BIN)/python -m pytest book
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+	$(MAKE) book
+
+execute: $(STAMP)
+	$(BIN)/python tools/execute_notebooks.py $(NB)
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_ode4.py
+
+clean:
+	rm -rf _build .pytest_cache
+	find . -name __pycache__ -not -path "./$(VENV)/*" -prune -exec rm -rf {} +
+	find . -name .ipynb_checkpoints -not -path "./$(VENV)/*" -prune -exec rm -rf {} +
+
+# Re-pin the environment after changing dependencies in pyproject.toml.
+lock:
+	rm -rf .venv-lock && $(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install --quiet --upgrade pip
+	.venv-lock/bin/python -m pip install --quiet -e ".[test,book]"
+	(echo "# Pinned environment of ch6 (pip constraints). Regenerate with: make lock"; \
+	 .venv-lock/bin/python -m pip freeze --all --exclude-editable | grep -v '^ch6') > requirements/constraints.txt
+	rm -rf .venv-lock

@@ -1,0 +1,18 @@
+"""ch6: the Python companion to "Chapter 6: Numerical Simulation of Dynamic Systems".
+
+Modules
+-------
+solvers    Fixed-step Runge-Kutta solvers (Simulink ode1-ode5) for ``solve_ivp``.
+blocks     Simulink source and nonlinear blocks as numpy-vectorised functions.
+lti        Transfer Fcn / State-Space blocks and the MATLAB ``lsim`` twin.
+symbolic   From sympy equations of motion to a state model, linearisation, G(s).
+params     Parameter tables with units and provenance.
+claims     The claims table: stated value, computed value, asserted.
+plotting   The book's figure style and a Scope-like plot.
+"""
+
+from .solvers import FIXED_STEP_METHODS, ODE1, ODE2, ODE3, ODE4, ODE5, LeftLimit
+
+__version__ = "0.1.0"
+
+__all__ = ["ODE1", "ODE2", "ODE3", "ODE4", "ODE5", "LeftLimit", "FIXED_STEP_METHODS", "__version__"]

@@ -1,0 +1,190 @@
+"""Linear time-invariant helpers: Simulink's Transfer Fcn and State-Space blocks, and
+the Python twin of MATLAB's ``lsim``.
+
+* :class:`StateSpace` holds ``A, B, C, D`` (from matrices or from a transfer function,
+  as ``tf2ss`` realises it) and turns them into an ODE right-hand side driven by a block
+  input: what the Transfer Fcn or State-Space block does inside a Simulink model.
+* :func:`lsim` simulates a system for a sampled input, as MATLAB ``lsim(sys, u, t, x0)``
+  does, with the input hold stated explicitly.
+
+MATLAB and scipy differ in how they join the input samples. MATLAB's ``lsim`` chooses by
+itself: it holds a non-smooth input (a pulse made of ``Fa(1:51) = 8``) constant from one
+sample to the next (zero-order hold, ZOH) and interpolates a smooth one linearly
+(first-order hold, FOH). scipy's ``lsim`` interpolates linearly unless told otherwise.
+:func:`lsim` makes the choice a required decision: ``hold="zoh"`` or ``hold="foh"``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
+
+import numpy as np
+from scipy import signal
+
+__all__ = ["StateSpace", "lsim"]
+
+
+def _matrix(a: Any, name: str) -> np.ndarray:
+    m = np.atleast_2d(np.asarray(a, dtype=float))
+    if m.ndim != 2:
+        raise ValueError(f"{name} must be a matrix (2-D), got shape {np.shape(a)}")
+    return m
+
+
+@dataclass(frozen=True)
+class StateSpace:
+    """A state-space model ``x' = A x + B u``, ``y = C x + D u`` (Simulink State-Space block).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    B : array_like, shape (n, m)
+    C : array_like, shape (p, n)
+    D : array_like, shape (p, m)
+
+    Examples
+    --------
+    >>> G = StateSpace.from_tf([1.0], [0.5, 3.0])   # Transfer Fcn 1/(0.5 s + 3)
+    >>> G.A, G.B, G.C, G.D
+    (array([[-6.]]), array([[1.]]), array([[2.]]), array([[0.]]))
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+    def __post_init__(self) -> None:
+        A, B, C, D = (_matrix(m, k) for m, k in zip((self.A, self.B, self.C, self.D), "ABCD"))
+        n = A.shape[0]
+        if A.shape != (n, n):
+            raise ValueError(f"A must be square, got shape {A.shape}")
+        if B.shape[0] != n:
+            if B.shape == (1, n):  # a row given for a single-input column
+                B = B.T
+            else:
+                raise ValueError(f"B must have {n} rows (one per state), got shape {B.shape}")
+        if C.shape[1] != n:
+            raise ValueError(f"C must have {n} columns (one per state), got shape {C.shape}")
+        if D.shape == (1, 1) and (C.shape[0], B.shape[1]) != (1, 1) and D[0, 0] == 0:
+            D = np.zeros((C.shape[0], B.shape[1]))   # MATLAB's D = 0 shorthand
+        if D.shape != (C.shape[0], B.shape[1]):
+            raise ValueError(f"D must have shape {(C.shape[0], B.shape[1])} (outputs x inputs), got {D.shape}")
+        for k, m in zip("ABCD", (A, B, C, D)):
+            object.__setattr__(self, k, m)
+
+    @classmethod
+    def from_tf(cls, num: Sequence[float], den: Sequence[float]) -> "StateSpace":
+        """Realise the transfer function ``num(s)/den(s)`` (coefficients in descending
+        powers of s, as in MATLAB ``tf(num, den)``) in controller canonical form."""
+        den = np.atleast_1d(np.asarray(den, dtype=float))
+        num = np.atleast_1d(np.asarray(num, dtype=float))
+        if den.size == 0 or den[0] == 0:
+            raise ValueError("den must start with a non-zero coefficient of the highest power of s")
+        if num.size > den.size:
+            raise ValueError("improper transfer function: the numerator degree exceeds the denominator's")
+        return cls(*signal.tf2ss(num, den))
+
+    @property
+    def n_states(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def n_inputs(self) -> int:
+        return self.B.shape[1]
+
+    def to_scipy(self) -> signal.StateSpace:
+        """The same model as a :class:`scipy.signal.StateSpace`."""
+        return signal.StateSpace(self.A, self.B, self.C, self.D)
+
+    def derivative(self, x: np.ndarray, u: Any) -> np.ndarray:
+        """``A x + B u`` for a state ``x`` and input value(s) ``u``."""
+        return self.A @ x + self.B @ np.atleast_1d(u)
+
+    def output(self, x: np.ndarray, u: Any) -> np.ndarray:
+        """``C x + D u``. ``x`` may be one state (n,) or a trajectory (n, N), and ``u``
+        the matching input values (m,) or (m, N) (a scalar input may be given as (N,))."""
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        if x.ndim == 2 and u.ndim == 1 and self.n_inputs == 1 and u.shape[0] == x.shape[1]:
+            u = u[None, :]
+        elif u.ndim == 0:
+            u = u[None]
+        return self.C @ x + self.D @ u
+
+    def rhs(self, u: Callable[[float], Any] | None = None) -> Callable[[float, np.ndarray], np.ndarray]:
+        """The right-hand side ``f(t, x) = A x + B u(t)`` for ``solve_ivp``.
+
+        Parameters
+        ----------
+        u : callable, optional
+            The input as a function of time (for example a :mod:`ch6.blocks` source
+            with its parameters bound). ``None`` means no input (``u = 0``).
+        """
+        A = self.A
+        if u is None:
+            return lambda t, x: A @ x
+        if self.n_inputs == 1:
+            b = self.B[:, 0].copy()
+            return lambda t, x: A @ x + b * u(t)
+        B = self.B
+        return lambda t, x: A @ x + B @ np.asarray(u(t), dtype=float)
+
+
+def lsim(sys: Any, u: Any, t: Any, x0: Any = None, hold: str = "zoh") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Python twin of MATLAB ``[y, t, x] = lsim(sys, u, t, x0)``.
+
+    Parameters
+    ----------
+    sys : StateSpace, scipy.signal.lti, or tuple
+        The system: a :class:`StateSpace`, a scipy LTI object, ``(num, den)`` as in
+        MATLAB ``tf(num, den)``, or ``(A, B, C, D)`` as in ``ss(A, B, C, D)``.
+    u : array_like, shape (N,) or (N, m)
+        Input samples at the times ``t`` (MATLAB's column convention: one row per time).
+    t : array_like, shape (N,)
+        Evenly spaced sample times, starting at 0 as in MATLAB.
+    x0 : array_like, optional
+        Initial state (zero if omitted). For a transfer function it refers to the
+        controller-canonical realisation, as MATLAB's does to its own; give the system as
+        a state-space model when the initial state matters.
+    hold : {"zoh", "foh"}
+        How the input is joined between samples: ``"zoh"`` holds each sample until the
+        next (what MATLAB chooses for a pulse or a step, and the exact discretisation
+        for piecewise-constant inputs); ``"foh"`` interpolates linearly (what MATLAB
+        chooses for a smooth input and scipy's default).
+
+    Returns
+    -------
+    y : ndarray, shape (N,) or (N, p)
+        Outputs at ``t`` (one column per output; a vector for a single output).
+    t : ndarray, shape (N,)
+    x : ndarray, shape (N, n)
+        States at ``t``.
+    """
+    if hold not in ("zoh", "foh"):
+        raise ValueError(f'hold must be "zoh" (zero-order hold) or "foh" (first-order hold), got {hold!r}')
+    if isinstance(sys, StateSpace):
+        model = sys.to_scipy()
+    elif isinstance(sys, signal.lti):
+        model = sys
+    elif isinstance(sys, tuple) and len(sys) == 2:
+        model = StateSpace.from_tf(*sys).to_scipy()
+    elif isinstance(sys, tuple) and len(sys) == 4:
+        model = StateSpace(*sys).to_scipy()
+    else:
+        raise TypeError("sys must be a StateSpace, a scipy.signal.lti, (num, den) or (A, B, C, D)")
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size < 2:
+        raise ValueError("t must be a 1-D vector of at least two sample times")
+    dts = np.diff(t)
+    if np.any(dts <= 0) or not np.allclose(dts, dts[0], rtol=1e-6, atol=0):
+        raise ValueError("t must be increasing and evenly spaced, as MATLAB lsim requires")
+    u = np.asarray(u, dtype=float)
+    if u.shape[0] != t.size:
+        raise ValueError(f"u has {u.shape[0]} samples but t has {t.size}; give one input sample per time")
+    tout, y, x = signal.lsim(model, u, t, X0=x0, interp=(hold == "foh"))
+    x = np.asarray(x)
+    if x.ndim == 1:
+        x = x[:, None]
+    return np.asarray(y), tout, x

@@ -1,0 +1,104 @@
+"""Parameter tables with units and provenance.
+
+The solutions text gives only some numbers; ``params.md`` tags every value as
+
+* **stated**: written in the solutions text;
+* **derived**: computed from stated values (computed in the notebook, never typed);
+* **assumed**: chosen because the problem statement is missing (the reason is given).
+
+A notebook builds one :class:`Parameters` object, shows it as a table, and uses the
+same object in its code, so the table is what runs.
+"""
+
+from __future__ import annotations
+
+import html
+from dataclasses import dataclass
+from typing import Any, Iterator
+
+__all__ = ["Parameter", "Parameters", "PROVENANCES"]
+
+PROVENANCES = ("stated", "derived", "assumed")
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One parameter: name (a Python identifier), symbol (LaTeX), value, unit, provenance, note."""
+
+    name: str
+    symbol: str
+    value: Any
+    unit: str
+    provenance: str
+    note: str = ""
+
+    def value_text(self) -> str:
+        v = self.value
+        if isinstance(v, float):
+            return f"{v:.6g}"
+        return str(v)
+
+
+class Parameters:
+    """An ordered set of named parameters; values are read as attributes (``P.J``).
+
+    Examples
+    --------
+    >>> P = Parameters("6.1")
+    >>> P.add("J", 2.0, "kg·m²", "assumed", symbol="J", note="½Jω0² = 400 J")
+    >>> P.add("omega0", 20.0, "rad/s", "assumed", symbol=r"\\omega_0")
+    >>> P.derive("E0", 0.5 * P.J * P.omega0**2, "J", symbol="E_0", note="½ J ω0²")
+    >>> P.E0
+    400.0
+    """
+
+    def __init__(self, problem: str) -> None:
+        self.problem = problem
+        self._p: dict[str, Parameter] = {}
+
+    def add(self, name: str, value: Any, unit: str, provenance: str, *, symbol: str | None = None,
+            note: str = "") -> None:
+        """Add a parameter. ``provenance`` is "stated", "derived" or "assumed"."""
+        if provenance not in PROVENANCES:
+            raise ValueError(f"provenance must be one of {PROVENANCES}, got {provenance!r}")
+        if not name.isidentifier() or name.startswith("_"):
+            raise ValueError(f"parameter name must be a public Python identifier, got {name!r}")
+        if name in self._p:
+            raise ValueError(f"parameter {name!r} is already defined")
+        self._p[name] = Parameter(name, symbol or name, value, unit, provenance, note)
+
+    def derive(self, name: str, value: Any, unit: str, *, symbol: str | None = None, note: str = "") -> None:
+        """Add a value computed from others (provenance "derived")."""
+        self.add(name, value, unit, "derived", symbol=symbol, note=note)
+
+    def __getattr__(self, name: str) -> Any:
+        p = self.__dict__.get("_p", {})
+        if name in p:
+            return p[name].value
+        raise AttributeError(f"no parameter {name!r} in problem {self.__dict__.get('problem')}")
+
+    def __getitem__(self, name: str) -> Parameter:
+        return self._p[name]
+
+    def __iter__(self) -> Iterator[Parameter]:
+        return iter(self._p.values())
+
+    def values(self) -> dict[str, Any]:
+        """``{name: value}`` for all parameters."""
+        return {k: p.value for k, p in self._p.items()}
+
+    def __str__(self) -> str:
+        rows = [["symbol", "value", "unit", "provenance", "note"]]
+        rows += [[p.name, p.value_text(), p.unit, p.provenance, p.note] for p in self]
+        w = [max(len(r[i]) for r in rows) for i in range(5)]
+        lines = ["  ".join(c.ljust(x) for c, x in zip(r, w)).rstrip() for r in rows]
+        lines.insert(1, "  ".join("-" * x for x in w))
+        return "\n".join(lines)
+
+    def _repr_html_(self) -> str:
+        head = "".join(f"<th>{h}</th>" for h in ("Symbol", "Value", "Unit", "Provenance", "Source / reasoning"))
+        body = "".join(
+            f'<tr><td>\\({p.symbol}\\)</td><td>{html.escape(p.value_text())}</td><td>{html.escape(p.unit)}</td>'
+            f'<td class="ch6-{p.provenance}">{p.provenance}</td><td>{html.escape(p.note)}</td></tr>'
+            for p in self)
+        return f'<table class="ch6-params"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'

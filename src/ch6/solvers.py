@@ -1,0 +1,502 @@
+"""Fixed-step Runge-Kutta solvers that plug into :func:`scipy.integrate.solve_ivp`.
+
+These are the Python twins of Simulink's fixed-step solvers:
+
+======  =====================  =====  ==========================  ====================
+class   Simulink solver        order  RHS evaluations per step    dense output
+======  =====================  =====  ==========================  ====================
+ODE1    ode1 (Euler)           1      1                           linear
+ODE2    ode2 (Heun)            2      2                           cubic Hermite
+ODE3    ode3 (Bogacki-Shampine) 3     3                           cubic Hermite
+ODE4    ode4 (classical RK4)   4      4                           cubic Hermite
+ODE5    ode5 (Dormand-Prince)  5      6                           Dormand-Prince quartic
+======  =====================  =====  ==========================  ====================
+
+Each class is an :class:`scipy.integrate.OdeSolver` subclass, so it is used as::
+
+    from scipy.integrate import solve_ivp
+    from ch6 import ODE4
+    sol = solve_ivp(fun, (0.0, 1.0), y0, method=ODE4, dt=1e-4)
+
+One more right-hand-side evaluation is made at the start (the slope at ``t0``); the slope
+at the end of each step is the first stage of the next one, and it also feeds the dense
+output, so ``sol.nfev == 1 + stages * n_steps`` (ODE5: 6 stages, the seventh is the
+next step's first).
+
+Step grid
+---------
+Step ``k`` ends at ``t0 + k*dt``, computed from ``k`` directly (never by adding ``dt``
+repeatedly), so no round-off accumulates. When ``t0`` and ``dt`` are short decimals
+(``dt = 1e-4``, ``t0 = 0``) the grid time is the correctly rounded value of the exact
+rational ``t0 + k*dt``: step 200 of ``dt = 1e-4`` is exactly the float ``0.02``, the same
+float a block parameter written as ``0.02`` holds. If the span is not a whole number of
+steps, the last step is shortened so the run ends exactly at ``t_bound`` (or, with
+``exact=True``, a :class:`ValueError` says so before anything runs).
+
+Input discontinuities
+---------------------
+A Step or pulse edge that falls on a grid point must not leak into the step *before* it.
+Every stage of step ``[t_k, t_k+1]`` must therefore see the input as it is *inside* the
+step: the stages at ``t_k`` see the right-hand limit, the stages at ``t_k+1`` the
+left-hand limit. The solvers pass the end-of-step stage time as a :class:`LeftLimit`, a
+``float`` subclass with the same value, so the smooth part of a model sees the exact
+time, while the source blocks of :mod:`ch6.blocks` (which are right-continuous, as in
+Simulink) return their value from before an edge that sits at that time. Stages at the
+start of a step get a plain ``float`` and so the value from after the edge. The net
+effect is the one Simulink gets by holding a block's mode during the minor steps: an
+edge on the grid is integrated exactly, with no error of order ``dt``. An edge *between*
+grid points is not resolved (the step that straddles it has a local error of order
+``dt``): put edges on the grid, which :func:`ch6.blocks.check_on_grid` verifies.
+
+Failure
+-------
+If the state becomes NaN or infinite (usually because ``dt`` exceeds the stability
+limit of the method for the system), the run stops with ``sol.success == False`` and a
+message that gives the time, the step number and that hint.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from typing import Any, Callable
+
+import numpy as np
+from scipy.integrate import DenseOutput, OdeSolver
+from scipy.integrate._ivp.base import ConstantDenseOutput
+
+__all__ = [
+    "LeftLimit",
+    "FixedStepSolver",
+    "ODE1",
+    "ODE2",
+    "ODE3",
+    "ODE4",
+    "ODE5",
+    "FIXED_STEP_METHODS",
+]
+
+#: Adaptive-only options of solve_ivp that the fixed-step solvers accept and ignore.
+_IGNORED_OPTIONS = frozenset({"rtol", "atol", "max_step", "first_step", "jac", "jac_sparsity", "lband", "uband", "min_step"})
+
+
+class LeftLimit(float):
+    """A time value approached from the left.
+
+    The solvers pass the time of a stage that sits at the *end* of a step as a
+    ``LeftLimit``. It is an ordinary ``float`` with the same value (arithmetic on it
+    gives plain floats), so a model's smooth terms see the exact time. Source blocks in
+    :mod:`ch6.blocks` check for it and, at an edge that falls on this time, return the
+    value from *before* the edge.
+    """
+
+    __slots__ = ()
+
+    def __repr__(self) -> str:
+        return f"LeftLimit({float(self)!r})"
+
+
+def _as_fraction(x: float) -> Fraction | None:
+    """Return the short rational that rounds to ``x``, or None if there is none."""
+    if not math.isfinite(x):
+        return None
+    frac = Fraction(x).limit_denominator(10**9)
+    return frac if float(frac) == x else None
+
+
+class _Grid:
+    """Step times ``t0 + k*direction*dt`` computed from ``k`` without accumulation."""
+
+    def __init__(self, t0: float, dt: float, direction: float) -> None:
+        self.t0 = t0
+        self.step = direction * dt
+        f0, fd = _as_fraction(t0), _as_fraction(dt)
+        if f0 is not None and fd is not None:
+            den = f0.denominator * fd.denominator // math.gcd(f0.denominator, fd.denominator)
+            self._num0 = f0.numerator * (den // f0.denominator)
+            self._numd = int(direction) * fd.numerator * (den // fd.denominator)
+            self._den = den
+            self.rational = True
+        else:
+            self.rational = False
+
+    def __call__(self, k: int) -> float:
+        if self.rational:
+            return (self._num0 + k * self._numd) / self._den  # int / int: correctly rounded
+        return self.t0 + k * self.step
+
+    def steps_in(self, span: float, dt: float) -> tuple[int, bool]:
+        """Number of steps needed to cover ``span`` (> 0) and whether it is whole."""
+        ratio = span / dt
+        nearest = round(ratio)
+        if nearest >= 1 and abs(ratio - nearest) <= 1e-9 * max(1.0, ratio):
+            return int(nearest), True
+        return int(math.ceil(ratio)), False
+
+
+class _HermiteDenseOutput(DenseOutput):
+    """Cubic Hermite interpolant over one step (values and slopes at both ends).
+
+    Grid points return the stored step values exactly.
+    """
+
+    def __init__(self, t_old: float, t: float, y_old: np.ndarray, y: np.ndarray,
+                 f_old: np.ndarray, f: np.ndarray) -> None:
+        # Set the attributes directly (cheaper than DenseOutput.__init__: this object is
+        # created once per step when solve_ivp evaluates t_eval).
+        self.t_old = t_old
+        self.t = t
+        if t >= t_old:
+            self.t_min, self.t_max = t_old, t
+        else:
+            self.t_min, self.t_max = t, t_old
+        self.y_old = y_old
+        self.y = y
+        self.f_old = f_old
+        self.f = f
+
+    def __call__(self, t: Any) -> np.ndarray:
+        # Fast path: solve_ivp asks for the step end itself (t_eval on the grid).
+        if type(t) is np.ndarray and t.shape == (1,) and t[0] == self.t:
+            return self.y[:, None]
+        return super().__call__(t)
+
+    def _interpolate(self, t: np.ndarray) -> np.ndarray:
+        h = self.t - self.t_old
+        x = (t - self.t_old) / h
+        x2 = x * x
+        h00 = (1.0 + 2.0 * x) * (1.0 - x) ** 2
+        h10 = x * (1.0 - x) ** 2
+        h01 = x2 * (3.0 - 2.0 * x)
+        h11 = x2 * (x - 1.0)
+        return (np.multiply.outer(self.y_old, h00) + np.multiply.outer(h * self.f_old, h10)
+                + np.multiply.outer(self.y, h01) + np.multiply.outer(h * self.f, h11))
+
+    def _call_impl(self, t: np.ndarray) -> np.ndarray:
+        y = self._interpolate(np.atleast_1d(t))
+        tt = np.atleast_1d(t)
+        y[:, tt == self.t_old] = self.y_old[:, None]
+        y[:, tt == self.t] = self.y[:, None]
+        return y[:, 0] if t.ndim == 0 else y
+
+
+class _LinearDenseOutput(_HermiteDenseOutput):
+    """Linear interpolant over one step (the dense output of Euler's method)."""
+
+    def _interpolate(self, t: np.ndarray) -> np.ndarray:
+        x = (t - self.t_old) / (self.t - self.t_old)
+        return np.multiply.outer(self.y_old, 1.0 - x) + np.multiply.outer(self.y, x)
+
+
+class _PolyDenseOutput(_HermiteDenseOutput):
+    """Polynomial interpolant ``y_old + h * sum_j Q[:, j] x**(j+1)`` (Dormand-Prince)."""
+
+    def __init__(self, t_old, t, y_old, y, f_old, f, Q: np.ndarray) -> None:
+        super().__init__(t_old, t, y_old, y, f_old, f)
+        self.Q = Q
+
+    def _interpolate(self, t: np.ndarray) -> np.ndarray:
+        h = self.t - self.t_old
+        x = (t - self.t_old) / h
+        p = np.cumprod(np.tile(x, (self.Q.shape[1], 1)), axis=0)
+        return self.y_old[:, None] + h * (self.Q @ p)
+
+
+class FixedStepSolver(OdeSolver):
+    """Base class of the explicit fixed-step Runge-Kutta solvers.
+
+    Parameters
+    ----------
+    fun : callable
+        Right-hand side ``fun(t, y)``, as for :func:`scipy.integrate.solve_ivp`.
+    t0 : float
+        Initial time.
+    y0 : array_like, shape (n,)
+        Initial state.
+    t_bound : float
+        Final time; the run ends exactly here.
+    dt : float
+        The fixed step (Simulink's "Fixed-step size"). Required, finite and positive.
+    exact : bool, default False
+        If True, raise :class:`ValueError` unless ``t_bound - t0`` is a whole number of
+        steps. If False, the last step is shortened to end at ``t_bound``.
+    vectorized : bool, default False
+        As for ``solve_ivp`` (only used through the single-point wrapper).
+    **extraneous
+        ``rtol``, ``atol``, ``max_step``, ``first_step`` and other options that only
+        adaptive solvers use are accepted and ignored, so code written for the adaptive
+        solvers runs unchanged. Any other unknown option raises :class:`TypeError`.
+
+    Attributes
+    ----------
+    dt : float
+        The step.
+    n_steps : int
+        The number of steps the run takes (the last may be shortened).
+    """
+
+    #: Butcher tableau of the method (set by subclasses).
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    order: int
+    name: str = ""
+    #: The number of new RHS evaluations per step.
+    n_stages: int
+
+    def __init__(self, fun: Callable, t0: float, y0: Any, t_bound: float, dt: float | None = None,
+                 exact: bool = False, vectorized: bool = False, **extraneous: Any) -> None:
+        unknown = set(extraneous) - _IGNORED_OPTIONS
+        if unknown:
+            raise TypeError(f"{type(self).__name__} got unexpected option(s) {sorted(unknown)}; "
+                            f"it takes dt= (the fixed step) and exact=")
+        if dt is None:
+            raise ValueError(f"{type(self).__name__} is a fixed-step solver: pass the step as "
+                             f"dt=..., e.g. solve_ivp(fun, t_span, y0, method={type(self).__name__}, dt=1e-3)")
+        try:
+            dt = float(dt)
+        except (TypeError, ValueError):
+            raise ValueError(f"dt must be a positive number of seconds, got dt={dt!r}") from None
+        if not math.isfinite(dt) or dt <= 0.0:
+            raise ValueError(f"dt must be a finite positive step, got dt={dt!r}; "
+                             f"choose e.g. dt=1e-3 (a fraction of the fastest time constant)")
+        super().__init__(fun, t0, y0, t_bound, vectorized)
+        self.dt = dt
+        span = abs(t_bound - t0)
+        self._grid = _Grid(float(t0), dt, float(self.direction))
+        if span > 0:
+            self.n_steps, whole = self._grid.steps_in(span, dt)
+            if exact and not whole:
+                raise ValueError(
+                    f"exact=True but the span {span!r} s is {span / dt:.6g} steps of dt={dt!r}, "
+                    f"not a whole number: choose dt = span/N or t_end = t0 + N*dt, "
+                    f"or drop exact=True to allow a shortened last step")
+        else:
+            self.n_steps = 0
+        self._k = 0
+        self.direction = float(self.direction)  # a Python float is cheaper in the step loop
+        if vectorized:
+            self._single = self.fun_single
+            self.f = self._single(self.t, self.y)
+        else:
+            # scipy wraps fun in np.asarray(...) on every call. If fun already returns a
+            # float array of the state's shape, call it directly (saves ~1 us per call).
+            raw = fun(self.t, self.y)
+            self.f = np.asarray(raw, dtype=self.y.dtype)
+            fast = type(raw) is np.ndarray and raw.dtype == self.y.dtype and raw.shape == self.y.shape
+            self._single = fun if fast else self._fun
+        self.nfev = 1
+        self.y_old = None
+        self.f_old = None
+
+    def step(self) -> str | None:
+        """Take one fixed step (a leaner twin of :meth:`OdeSolver.step`)."""
+        if self.status != "running":
+            raise RuntimeError("Attempt to step on a failed or finished solver.")
+        t = self.t
+        if self.n == 0 or t == self.t_bound:
+            self.t_old = t
+            self.t = self.t_bound
+            self.status = "finished"
+            return None
+        success, message = self._step_impl()
+        if not success:
+            self.status = "failed"
+            return message
+        self.t_old = t
+        if self._k >= self.n_steps:
+            self.status = "finished"
+        return None
+
+    def _next_time(self) -> float:
+        k = self._k + 1
+        return self.t_bound if k >= self.n_steps else self._grid(k)
+
+    def _fail(self, t_new: float) -> tuple[bool, str]:
+        return False, (
+            f"{self.name}: the state became non-finite (NaN or inf) in step {self._k + 1} "
+            f"ending at t = {t_new:.6g} with dt = {self.dt:g}. The step may exceed the "
+            f"stability limit of {self.name} for this system: try a smaller dt, or check "
+            f"the model for a division by zero or a root of a negative number.")
+
+    def _step_impl(self) -> tuple[bool, str | None]:
+        t = self.t
+        t_new = self._next_time()
+        h = t_new - t
+        y = self.y
+        f = self._single
+        K = [self.f]
+        for i in range(1, self.n_stages):
+            ci = self.C[i]
+            ti = LeftLimit(t_new) if ci == 1.0 else t + ci * h
+            K.append(f(ti, y + h * np.dot(self.A[i, :i], K)))
+        y_new = y + h * np.dot(self.B, K)
+        if not np.isfinite(y_new).all():
+            return self._fail(t_new)
+        f_new = f(t_new, y_new)
+        self.nfev += self.n_stages
+        self._K = K
+        self.y_old, self.f_old = y, self.f
+        self.t, self.y, self.f = t_new, y_new, f_new
+        self._k += 1
+        return True, None
+
+    def dense_output(self) -> DenseOutput:
+        """Interpolant over the last step (see the class table for its kind)."""
+        if self.t_old is None:
+            raise RuntimeError("Dense output is available after a successful step was made.")
+        if self.n == 0 or self.t == self.t_old:
+            return ConstantDenseOutput(self.t_old, self.t, self.y)
+        return self._dense_output_impl()
+
+    def _dense_output_impl(self) -> DenseOutput:
+        return _HermiteDenseOutput(self.t_old, self.t, self.y_old, self.y, self.f_old, self.f)
+
+
+class ODE1(FixedStepSolver):
+    """Forward Euler with a fixed step (Simulink ``ode1``); order 1, 1 evaluation per step."""
+
+    name = "ODE1 (Euler)"
+    order = 1
+    n_stages = 1
+    A = np.zeros((1, 1))
+    B = np.array([1.0])
+    C = np.array([0.0])
+
+    def _step_impl(self):
+        t = self.t
+        t_new = self._next_time()
+        y_new = self.y + (t_new - t) * self.f
+        if not np.isfinite(y_new).all():
+            return self._fail(t_new)
+        self.y_old, self.f_old = self.y, self.f
+        self.t, self.y = t_new, y_new
+        self.f = self._single(t_new, y_new)
+        self.nfev += 1
+        self._k += 1
+        return True, None
+
+    def _dense_output_impl(self):
+        return _LinearDenseOutput(self.t_old, self.t, self.y_old, self.y, self.f_old, self.f)
+
+
+class ODE2(FixedStepSolver):
+    """Heun's method with a fixed step (Simulink ``ode2``); order 2, 2 evaluations per step."""
+
+    name = "ODE2 (Heun)"
+    order = 2
+    n_stages = 2
+    A = np.array([[0.0, 0.0], [1.0, 0.0]])
+    B = np.array([0.5, 0.5])
+    C = np.array([0.0, 1.0])
+
+
+class ODE3(FixedStepSolver):
+    """Bogacki-Shampine with a fixed step (Simulink ``ode3``); order 3, 3 evaluations per step.
+
+    The method's fourth (FSAL) stage is the slope at the step end, which is the next
+    step's first stage, so it costs nothing extra.
+    """
+
+    name = "ODE3 (Bogacki-Shampine)"
+    order = 3
+    n_stages = 3
+    A = np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0, 0.75, 0.0]])
+    B = np.array([2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0])
+    C = np.array([0.0, 0.5, 0.75])
+
+
+class ODE4(FixedStepSolver):
+    """Classical fourth-order Runge-Kutta with a fixed step (Simulink ``ode4``).
+
+    Order 4, 4 right-hand-side evaluations per step (``k2``, ``k3``, ``k4`` and the slope
+    at the step end, which is the next step's ``k1``), plus one at the start. The dense
+    output is the cubic Hermite interpolant of the step values and slopes (order 4 with
+    the step values of an order-4 method); grid points return the step values exactly.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy.integrate import solve_ivp
+    >>> from ch6 import ODE4
+    >>> sol = solve_ivp(lambda t, y: -y, (0, 1), [1.0], method=ODE4, dt=0.01)
+    >>> print(f"{sol.y[0, -1]:.10f} error {abs(sol.y[0, -1] - np.exp(-1)):.1e} nfev {sol.nfev}")
+    0.3678794412 error 3.1e-11 nfev 401
+    """
+
+    name = "ODE4 (RK4)"
+    order = 4
+    n_stages = 4
+    A = np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1.0, 0]], dtype=float)
+    B = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
+    C = np.array([0.0, 0.5, 0.5, 1.0])
+
+    def _step_impl(self):
+        # Written out (not the generic tableau loop): this is the hot path of every
+        # notebook, and each numpy call on a tiny array costs about a microsecond.
+        t = self.t
+        k = self._k + 1
+        t_new = self.t_bound if k >= self.n_steps else self._grid(k)
+        h = t_new - t
+        hh = 0.5 * h
+        y = self.y
+        f = self._single
+        k1 = self.f
+        tm = t + hh
+        k2 = f(tm, y + hh * k1)
+        k3 = f(tm, y + hh * k2)
+        k4 = f(LeftLimit(t_new), y + h * k3)
+        y_new = y + (h / 6.0) * (k1 + k4 + 2.0 * (k2 + k3))
+        if not math.isfinite(y_new.dot(y_new)) and not np.isfinite(y_new).all():
+            return self._fail(t_new)
+        self.y_old = y
+        self.f_old = k1
+        self.t = t_new
+        self.y = y_new
+        self.f = f(t_new, y_new)
+        self.nfev += 4
+        self._k = k
+        return True, None
+
+
+class ODE5(FixedStepSolver):
+    """Dormand-Prince 5(4) used with a fixed step (Simulink ``ode5``); order 5.
+
+    Six evaluations per step; the seventh (FSAL) stage is the slope at the step end and is
+    the next step's first stage. Dense output: the Dormand-Prince quartic interpolant
+    (the one :class:`scipy.integrate.RK45` uses).
+    """
+
+    name = "ODE5 (Dormand-Prince)"
+    order = 5
+    n_stages = 6
+    C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
+    A = np.array([
+        [0, 0, 0, 0, 0],
+        [1 / 5, 0, 0, 0, 0],
+        [3 / 40, 9 / 40, 0, 0, 0],
+        [44 / 45, -56 / 15, 32 / 9, 0, 0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+    ])
+    A = np.hstack([A, np.zeros((6, 1))])
+    B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+    # Dense-output coefficients of Dormand-Prince (Shampine 1986), as in scipy's RK45.
+    P = np.array([
+        [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+        [0, 0, 0, 0],
+        [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+        [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+        [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+        [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+        [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+    ])
+
+    def _dense_output_impl(self):
+        K = np.array(self._K + [self.f])  # shape (7, n)
+        Q = K.T @ self.P
+        return _PolyDenseOutput(self.t_old, self.t, self.y_old, self.y, self.f_old, self.f, Q)
+
+
+#: Simulink solver names mapped to the classes.
+FIXED_STEP_METHODS = {"ode1": ODE1, "ode2": ODE2, "ode3": ODE3, "ode4": ODE4, "ode5": ODE5}

@@ -1,0 +1,65 @@
+"""Tests of ch6.claims and ch6.params: pass/fail logic, rendering, machine-readable copy."""
+
+import json
+
+import pytest
+
+from ch6.claims import MIME_TYPE, ClaimError, Claims, collect
+from ch6.params import Parameters
+
+
+def test_numeric_claims_pass_and_fail():
+    c = Claims("6.22")
+    c.number("final speed", 24.44, 24.4431, "m/s", atol=0.005)
+    c.number("final speed (wrong)", 24.44, 24.46, "m/s", atol=0.005)
+    c.number("relative", 400, 399.0, "J", rtol=0.01)
+    assert [r["passed"] for r in c.records] == [True, False, True]
+    with pytest.raises(ClaimError, match="1 of 3 claims fail") as e:
+        c.check()
+    assert "final speed (wrong)" in str(e.value)
+
+
+def test_nan_never_passes():
+    c = Claims("x")
+    c.number("nan", 1.0, float("nan"), atol=1e9)
+    assert not c.all_pass
+
+
+def test_tolerance_required_and_empty_table_fails():
+    c = Claims("x")
+    with pytest.raises(ValueError, match="atol"):
+        c.number("no tolerance", 1.0, 1.0)
+    with pytest.raises(ClaimError, match="no claims"):
+        c.check()
+
+
+def test_rendering_is_fixed_precision_and_machine_readable(tmp_path):
+    c = Claims("6.1")
+    c.number("initial energy", 400, 400.00000001, "J", atol=1e-3, digits=4)
+    c.fact("energy lost equals initial energy", True, "399.9999 J of 400 J")
+    text = str(c)
+    assert "400.0000 J" in text and "pass" in text
+    bundle = c._repr_mimebundle_()
+    assert set(bundle) == {"text/plain", "text/html", MIME_TYPE}
+    assert "<table" in bundle["text/html"]
+    nb = {"cells": [{"cell_type": "code", "outputs": [{"output_type": "display_data", "data": bundle}]}]}
+    p = tmp_path / "p.ipynb"
+    p.write_text(json.dumps(nb))
+    rows = collect([p])
+    assert len(rows) == 2 and rows[0]["problem"] == "6.1" and rows[0]["notebook"] == "p.ipynb"
+    c.check()
+
+
+def test_parameters():
+    P = Parameters("6.1")
+    P.add("J", 2.0, "kg·m²", "assumed", symbol="J", note="tuned")
+    P.add("omega0", 20.0, "rad/s", "assumed", symbol=r"\omega_0")
+    P.derive("E0", 0.5 * P.J * P.omega0**2, "J", symbol="E_0")
+    assert P.E0 == 400.0 and P["E0"].provenance == "derived"
+    assert "derived" in str(P) and r"\(\omega_0\)" in P._repr_html_()
+    with pytest.raises(ValueError, match="provenance"):
+        P.add("b", 1.0, "", "guessed")
+    with pytest.raises(ValueError, match="already"):
+        P.add("J", 1.0, "", "stated")
+    with pytest.raises(AttributeError, match="no parameter"):
+        P.missing

@@ -1,0 +1,97 @@
+"""Tests of ch6.lti: realisations, right-hand sides, and lsim against closed forms."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from ch6 import ODE4
+from ch6.blocks import step
+from ch6.lti import StateSpace, lsim
+
+
+def test_from_tf_first_order():
+    G = StateSpace.from_tf([1.0], [0.5, 3.0])
+    assert G.A.shape == (1, 1) and G.A[0, 0] == -6.0
+    # DC gain C(-A)^-1 B + D = 1/3
+    assert (G.C @ np.linalg.solve(-G.A, G.B) + G.D).item() == pytest.approx(1 / 3)
+
+
+def test_from_tf_errors():
+    with pytest.raises(ValueError, match="improper"):
+        StateSpace.from_tf([1, 2, 3], [1, 2])
+    with pytest.raises(ValueError, match="non-zero"):
+        StateSpace.from_tf([1], [0, 1])
+
+
+def test_state_space_shape_errors_and_D_shorthand():
+    with pytest.raises(ValueError, match="square"):
+        StateSpace([[1, 2]], [[1]], [[1, 0]], 0)
+    with pytest.raises(ValueError, match="rows"):
+        StateSpace(np.eye(2), [[1], [2], [3]], [[1, 0]], 0)
+    S = StateSpace([[0, 1], [-34, -2]], [[0], [2.5]], [[1, 0], [0, 1]], 0)
+    assert S.D.shape == (2, 1)
+
+
+def test_step_response_matches_closed_form():
+    # 1/(s + 2): y = (1 - exp(-2 t))/2 for a unit step
+    t = np.linspace(0, 3, 301)
+    y, tt, x = lsim(([1.0], [1.0, 2.0]), np.ones_like(t), t, hold="zoh")
+    np.testing.assert_allclose(y, (1 - np.exp(-2 * t)) / 2, atol=1e-12)
+    assert x.shape == (301, 1)
+
+
+def test_ramp_needs_foh_zoh_lags_half_a_sample():
+    # 1/s integrates: ramp u = t gives y = t^2/2 exactly with FOH;
+    # ZOH holds each sample, so y lags by the area of the staircase, dt*t/2.
+    dt = 0.01
+    t = np.arange(0, 1 + dt / 2, dt)
+    y_foh, _, _ = lsim(([1.0], [1.0, 0.0]), t, t, hold="foh")
+    y_zoh, _, _ = lsim(([1.0], [1.0, 0.0]), t, t, hold="zoh")
+    np.testing.assert_allclose(y_foh, t**2 / 2, atol=1e-12)
+    np.testing.assert_allclose(y_zoh, t**2 / 2 - dt * t / 2, atol=1e-12)
+
+
+def test_zoh_holds_a_pulse_one_sample_longer():
+    # MATLAB's Fa(1:51)=8 on t = 0:0.001:... is 8 N on [0, 0.051) under ZOH.
+    t = np.arange(0, 0.2 + 5e-4, 0.001)
+    u = np.zeros_like(t)
+    u[:51] = 8.0
+    y, _, _ = lsim(([1.0], [1.0, 0.0]), u, t, hold="zoh")  # integrator: y = 8 * held time
+    assert y[-1] == pytest.approx(8 * 0.051, abs=1e-12)
+
+
+def test_state_space_initial_state_free_response():
+    A = [[0, 1], [-34, -2]]
+    t = np.linspace(0, 2, 2001)
+    y, _, x = lsim((A, [[0], [2.5]], [[1, 0]], 0), np.zeros_like(t), t, x0=[2.0, -1.5], hold="zoh")
+    wd = np.sqrt(33.0)
+    exact = np.exp(-t) * (2 * np.cos(wd * t) + (-1.5 + 2) / wd * np.sin(wd * t))
+    np.testing.assert_allclose(y, exact, atol=1e-10)
+
+
+def test_rhs_agrees_with_lsim():
+    S = StateSpace.from_tf([1.0], [2.0, 5.0, 200.0])
+    u = lambda t: step(t, 0.0, 0.0, 8.0)
+    sol = solve_ivp(S.rhs(u), (0, 1), np.zeros(2), method=ODE4, dt=1e-3)
+    y_ode = S.output(sol.y, u(sol.t))[0]
+    y_ls, _, _ = lsim(S, u(sol.t), sol.t, hold="zoh")
+    np.testing.assert_allclose(y_ode, y_ls, atol=1e-12)
+
+
+def test_multi_input_rhs():
+    S = StateSpace([[-1.0]], [[1.0, 2.0]], [[1.0]], [[0.0, 0.0]])
+    f = S.rhs(lambda t: np.array([1.0, 1.0]))
+    np.testing.assert_allclose(f(0.0, np.array([0.0])), [3.0])
+    np.testing.assert_allclose(S.rhs()(0.0, np.array([2.0])), [-2.0])
+
+
+def test_lsim_errors():
+    t = np.linspace(0, 1, 11)
+    with pytest.raises(ValueError, match="hold"):
+        lsim(([1], [1, 1]), t, t, hold="linear")
+    with pytest.raises(ValueError, match="evenly"):
+        lsim(([1], [1, 1]), t, t**2)
+    with pytest.raises(ValueError, match="samples"):
+        lsim(([1], [1, 1]), t[:5], t)
+    with pytest.raises(TypeError):
+        lsim("G", t, t)

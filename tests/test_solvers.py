@@ -1,0 +1,213 @@
+"""Tests of ch6.solvers: order of accuracy, grid, nfev, dense output, events, errors."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from ch6 import ODE1, ODE2, ODE3, ODE4, ODE5, LeftLimit
+from ch6.blocks import pulse, step
+
+ALL = [ODE1, ODE2, ODE3, ODE4, ODE5]
+STAGES = {ODE1: 1, ODE2: 2, ODE3: 3, ODE4: 4, ODE5: 6}
+
+
+def oscillator(t, y):
+    """Damped, forced oscillator with a known closed form (smooth in t and y)."""
+    return np.array([y[1], -4.0 * y[0] - 0.4 * y[1] + math.cos(t)])
+
+
+def oscillator_exact(t):
+    # particular solution of x'' + 0.4 x' + 4 x = cos t, plus homogeneous part for x(0)=1, x'(0)=0
+    wd = math.sqrt(4.0 - 0.04)
+    # particular: x_p = a cos t + b sin t with (4-1) a + 0.4 b = 1, (4-1) b - 0.4 a = 0
+    a = 3.0 / (9.0 + 0.16)
+    b = 0.4 / (9.0 + 0.16)
+    c1 = 1.0 - a
+    c2 = (0.0 - b + 0.2 * c1) / wd
+    e = np.exp(-0.2 * t)
+    x = e * (c1 * np.cos(wd * t) + c2 * np.sin(wd * t)) + a * np.cos(t) + b * np.sin(t)
+    return x
+
+
+def observed_order(method, dts, t_end=2.0):
+    errs = []
+    for dt in dts:
+        sol = solve_ivp(oscillator, (0.0, t_end), [1.0, 0.0], method=method, dt=dt)
+        errs.append(np.max(np.abs(sol.y[0] - oscillator_exact(sol.t))))
+    slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+    return slope, errs
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_order_of_accuracy(method):
+    dts = [0.05, 0.025, 0.0125, 0.00625]
+    slope, errs = observed_order(method, dts)
+    assert abs(slope - method.order) < 0.1, (method.__name__, slope, errs)
+
+
+def test_ode4_matches_bare_rk4_loop():
+    dt, n = 0.01, 300
+    y = np.array([1.0, 0.0])
+    ref = [y]
+    for k in range(n):
+        t = k * dt
+        k1 = oscillator(t, y)
+        k2 = oscillator(t + dt / 2, y + dt / 2 * k1)
+        k3 = oscillator(t + dt / 2, y + dt / 2 * k2)
+        k4 = oscillator(t + dt, y + dt * k3)
+        y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        ref.append(y)
+    sol = solve_ivp(oscillator, (0, n * dt), [1.0, 0.0], method=ODE4, dt=dt)
+    np.testing.assert_allclose(sol.y.T, np.array(ref), rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_nfev(method):
+    sol = solve_ivp(oscillator, (0, 1.0), [1.0, 0.0], method=method, dt=0.01)
+    assert sol.t.size == 101
+    assert sol.nfev == 1 + STAGES[method] * 100
+
+
+def test_grid_has_no_accumulated_round_off():
+    sol = solve_ivp(lambda t, y: -y, (0.0, 1.0), [1.0], method=ODE4, dt=1e-4)
+    k = np.arange(10001)
+    np.testing.assert_array_equal(sol.t, k / 10000)       # the correctly rounded grid
+    assert sol.t[200] == 0.02 and sol.t[-1] == 1.0
+    # a grid that is not a short rational still avoids accumulation
+    dt = math.pi / 1000
+    sol = solve_ivp(lambda t, y: -y, (0.0, 1.0), [1.0], method=ODE4, dt=dt)
+    np.testing.assert_allclose(sol.t[:-1], np.arange(sol.t.size - 1) * dt, rtol=0, atol=1e-15)
+
+
+def test_last_step_is_shortened_to_end_at_t_bound():
+    sol = solve_ivp(lambda t, y: np.ones(1), (0.0, 1.05), [0.0], method=ODE4, dt=0.1)
+    assert sol.t[-1] == 1.05
+    assert np.isclose(sol.t[-1] - sol.t[-2], 0.05)
+    assert sol.t.size == 12
+    assert np.isclose(sol.y[0, -1], 1.05)
+
+
+def test_exact_rejects_a_span_that_is_not_whole_steps():
+    with pytest.raises(ValueError, match="not a whole number"):
+        solve_ivp(lambda t, y: -y, (0.0, 1.05), [1.0], method=ODE4, dt=0.1, exact=True)
+    sol = solve_ivp(lambda t, y: -y, (0.0, 1.0), [1.0], method=ODE4, dt=0.1, exact=True)
+    assert sol.t.size == 11
+
+
+def test_backward_integration():
+    sol = solve_ivp(lambda t, y: -y, (1.0, 0.0), [math.exp(-1.0)], method=ODE4, dt=0.01)
+    assert sol.t[-1] == 0.0
+    assert abs(sol.y[0, -1] - 1.0) < 1e-9
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_t_eval_on_grid_returns_step_values(method):
+    full = solve_ivp(oscillator, (0, 1.0), [1.0, 0.0], method=method, dt=0.01)
+    te = full.t[::5]
+    sub = solve_ivp(oscillator, (0, 1.0), [1.0, 0.0], method=method, dt=0.01, t_eval=te)
+    np.testing.assert_array_equal(sub.y, full.y[:, ::5])
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_dense_output_order(method):
+    """Off-grid dense output converges at (at least) the method's order."""
+    errs = []
+    dts = [0.1, 0.05, 0.025]
+    for dt in dts:
+        sol = solve_ivp(oscillator, (0, 2.0), [1.0, 0.0], method=method, dt=dt, dense_output=True)
+        tt = np.linspace(0.013, 1.97, 97)
+        errs.append(np.max(np.abs(sol.sol(tt)[0] - oscillator_exact(tt))))
+    slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+    assert slope > min(method.order, 4) - 0.3, (method.__name__, slope, errs)
+
+
+def test_dense_output_on_grid_is_exact():
+    sol = solve_ivp(oscillator, (0, 1.0), [1.0, 0.0], method=ODE4, dt=0.1, dense_output=True)
+    for k in (0, 3, 10):
+        np.testing.assert_array_equal(sol.sol(sol.t[k]), sol.y[:, k])
+
+
+def test_events_terminal():
+    # free fall from 10 m: hits the ground at sqrt(2*10/9.81)
+    def ground(t, y):
+        return y[0]
+    ground.terminal = True
+    sol = solve_ivp(lambda t, y: np.array([y[1], -9.81]), (0, 5), [10.0, 0.0], method=ODE4, dt=0.01,
+                    events=ground)
+    assert sol.status == 1
+    assert abs(sol.t_events[0][0] - math.sqrt(20 / 9.81)) < 1e-9
+    assert abs(sol.t[-1] - sol.t_events[0][0]) < 1e-12
+
+
+def test_args_and_scalar_state():
+    sol = solve_ivp(lambda t, y, a: -a * y, (0, 1), [1.0], method=ODE4, dt=0.01, args=(2.0,))
+    assert abs(sol.y[0, -1] - math.exp(-2.0)) < 1e-8
+    sol = solve_ivp(lambda t, y: -y, (0, 1), np.array([1.0]), method=ODE4, dt=0.01)
+    assert sol.y.shape == (1, 101)
+
+
+def test_fun_returning_a_list_works():
+    sol = solve_ivp(lambda t, y: [y[1], -y[0]], (0, math.pi), [0.0, 1.0], method=ODE4, dt=0.001)
+    assert abs(sol.y[0, -1]) < 1e-10
+
+
+def test_adaptive_options_are_ignored_silently():
+    sol = solve_ivp(lambda t, y: -y, (0, 1), [1.0], method=ODE4, dt=0.1, rtol=1e-3, atol=1e-6, max_step=0.5)
+    assert sol.success and sol.t.size == 11
+
+
+def test_unknown_option_is_an_error():
+    with pytest.raises(TypeError, match="unexpected option"):
+        solve_ivp(lambda t, y: -y, (0, 1), [1.0], method=ODE4, dt=0.1, step=0.1)
+
+
+@pytest.mark.parametrize("bad", [None, 0.0, -1e-3, float("nan"), float("inf"), "fast"])
+def test_bad_dt(bad):
+    kwargs = {} if bad is None else {"dt": bad}
+    with pytest.raises(ValueError, match="dt"):
+        solve_ivp(lambda t, y: -y, (0, 1), [1.0], method=ODE4, **kwargs)
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_instability_ends_the_run_with_a_clear_message(method):
+    # y' = -1000 y: RK4 is stable only for dt < 2.785e-3; dt = 0.01 blows up.
+    with np.errstate(over="ignore", invalid="ignore"):
+        sol = solve_ivp(lambda t, y: -1000.0 * y, (0, 50), [1.0], method=method, dt=0.01)
+    assert not sol.success
+    assert sol.status == -1
+    assert "non-finite" in sol.message and "stability limit" in sol.message and "dt = 0.01" in sol.message
+    assert np.all(np.isfinite(sol.y))  # no NaN reaches the output
+    assert sol.t[-1] < 50
+
+
+def test_rhs_producing_nan_is_reported():
+    with np.errstate(invalid="ignore"):
+        sol = solve_ivp(lambda t, y: np.sqrt(y - 1.0), (0, 1), [0.5], method=ODE4, dt=0.1)
+    assert not sol.success and "non-finite" in sol.message
+
+
+def test_pulse_edges_on_the_grid_are_integrated_exactly():
+    """x' = pulse(t): the exact answer is A*width; RK4 must hit it to round-off.
+
+    Without the left-limit rule the k4 stage of the step ending at the rising edge (and
+    the step ending at the falling edge) would see the wrong side, an error of A*dt/6.
+    """
+    A, width, dt = 5.0, 0.02, 1e-4
+    sol = solve_ivp(lambda t, y: np.array([pulse(t, A, 0.01, width)]), (0, 0.05), [0.0], method=ODE4, dt=dt)
+    assert abs(sol.y[0, -1] - A * width) < 1e-13
+    # the same with edges 1 ulp off the grid still works (tolerance in the blocks)
+    sol = solve_ivp(lambda t, y: np.array([step(t, 0.3, 0.0, 1.0)]), (0, 1.0), [0.0], method=ODE4, dt=0.1)
+    assert abs(sol.y[0, -1] - 0.7) < 1e-13
+
+
+def test_left_limit_is_a_float():
+    t = LeftLimit(0.5)
+    assert t == 0.5 and isinstance(t, float) and type(t + 1.0) is float
+    assert repr(t) == "LeftLimit(0.5)"
+
+
+def test_zero_length_span():
+    sol = solve_ivp(lambda t, y: -y, (1.0, 1.0), [2.0], method=ODE4, dt=0.1)
+    assert sol.success and sol.y[0, -1] == 2.0
