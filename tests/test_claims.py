@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from ch6.claims import MIME_TYPE, ClaimError, Claims, collect
+from ch6.claims import METADATA_KEY, ClaimError, Claims, collect
 from ch6.params import Parameters
 
 
@@ -39,10 +39,11 @@ def test_rendering_is_fixed_precision_and_machine_readable(tmp_path):
     c.fact("energy lost equals initial energy", True, "399.9999 J of 400 J")
     text = str(c)
     assert "400.0000 J" in text and "pass" in text
-    bundle = c._repr_mimebundle_()
-    assert set(bundle) == {"text/plain", "text/html", MIME_TYPE}
-    assert "<table" in bundle["text/html"]
-    nb = {"cells": [{"cell_type": "code", "outputs": [{"output_type": "display_data", "data": bundle}]}]}
+    data, meta = c._repr_mimebundle_()
+    assert set(data) == {"text/plain", "text/html"} and set(meta) == {METADATA_KEY}
+    assert "<table" in data["text/html"]
+    nb = {"cells": [{"cell_type": "code", "outputs": [{"output_type": "display_data", "data": data,
+                                                        "metadata": meta}]}]}
     p = tmp_path / "p.ipynb"
     p.write_text(json.dumps(nb))
     rows = collect([p])

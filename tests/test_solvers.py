@@ -123,6 +123,16 @@ def test_dense_output_order(method):
     assert slope > min(method.order, 4) - 0.3, (method.__name__, slope, errs)
 
 
+def test_t_eval_from_linspace_returns_step_values():
+    """np.linspace grids differ from the solver's by an ulp here and there."""
+    full = solve_ivp(oscillator, (0, 1.0), [1.0, 0.0], method=ODE4, dt=1e-3)
+    te = np.linspace(0, 1.0, 1001)
+    assert np.any(te != full.t)  # the premise: some points are an ulp off
+    sub = solve_ivp(oscillator, (0, 1.0), [1.0, 0.0], method=ODE4, dt=1e-3, t_eval=te)
+    np.testing.assert_array_equal(sub.y, full.y)
+    np.testing.assert_array_equal(sub.t, te)
+
+
 def test_dense_output_on_grid_is_exact():
     sol = solve_ivp(oscillator, (0, 1.0), [1.0, 0.0], method=ODE4, dt=0.1, dense_output=True)
     for k in (0, 3, 10):

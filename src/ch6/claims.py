@@ -4,9 +4,9 @@ A notebook states every numeric or qualitative claim of the solutions text with
 :meth:`Claims.number` or :meth:`Claims.fact`, shows the table, and calls
 :meth:`Claims.check`, which raises :class:`ClaimError` listing every claim that does not
 hold. The table is shown as HTML in the book and as fixed-precision text (which nbval
-compares), and it carries a machine-readable copy of itself
-(``application/vnd.ch6.claims+json``) that a summary page can collect from the stored
-notebooks with :func:`collect`.
+compares), and it carries a machine-readable copy of itself in the output's metadata
+(key ``ch6.claims``), which a summary page collects from the stored notebooks with
+:func:`collect`.
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Iterable
 
-__all__ = ["Claim", "Claims", "ClaimError", "collect", "MIME_TYPE"]
+__all__ = ["Claim", "Claims", "ClaimError", "collect", "METADATA_KEY"]
 
-#: The mime type under which a claims table stores its records in a notebook output.
-MIME_TYPE = "application/vnd.ch6.claims+json"
+#: The output-metadata key under which a claims table stores its records in a notebook.
+METADATA_KEY = "ch6.claims"
 
 
 class ClaimError(AssertionError):
@@ -106,6 +106,9 @@ class Claims:
         lines.insert(1, "  ".join("-" * w for w in widths))
         return "\n".join(lines)
 
+    def __repr__(self) -> str:
+        return str(self)
+
     def _repr_html_(self) -> str:
         head = "".join(f"<th>{h}</th>" for h in ("Claim", "Stated", "Computed", "Tolerance", "Result"))
         body = []
@@ -116,8 +119,9 @@ class Claims:
         return (f'<table class="ch6-claims"><thead><tr>{head}</tr></thead>'
                 f'<tbody>{"".join(body)}</tbody></table>')
 
-    def _repr_mimebundle_(self, include: Any = None, exclude: Any = None) -> dict:
-        return {"text/plain": str(self), "text/html": self._repr_html_(), MIME_TYPE: {"claims": self.records}}
+    def _repr_mimebundle_(self, include: Any = None, exclude: Any = None) -> tuple[dict, dict]:
+        data = {"text/plain": str(self), "text/html": self._repr_html_()}
+        return data, {METADATA_KEY: {"claims": self.records}}
 
     def check(self) -> None:
         """Raise :class:`ClaimError` naming every claim that fails (and if there are none)."""
@@ -136,8 +140,7 @@ def collect(notebooks: Iterable[str | Path]) -> list[dict]:
         nb = json.loads(Path(path).read_text(encoding="utf-8"))
         for cell in nb.get("cells", []):
             for o in cell.get("outputs", []):
-                data = o.get("data", {})
-                if MIME_TYPE in data:
-                    recs = data[MIME_TYPE]["claims"]
-                    out.extend(dict(r, notebook=Path(path).name) for r in recs)
+                meta = o.get("metadata", {})
+                if METADATA_KEY in meta:
+                    out.extend(dict(r, notebook=Path(path).name) for r in meta[METADATA_KEY]["claims"])
     return out

@@ -95,10 +95,13 @@ class Parameters:
         lines.insert(1, "  ".join("-" * x for x in w))
         return "\n".join(lines)
 
+    def __repr__(self) -> str:
+        return str(self)
+
     def _repr_html_(self) -> str:
         head = "".join(f"<th>{h}</th>" for h in ("Symbol", "Value", "Unit", "Provenance", "Source / reasoning"))
         body = "".join(
             f'<tr><td>\\({p.symbol}\\)</td><td>{html.escape(p.value_text())}</td><td>{html.escape(p.unit)}</td>'
             f'<td class="ch6-{p.provenance}">{p.provenance}</td><td>{html.escape(p.note)}</td></tr>'
             for p in self)
-        return f'<table class="ch6-params"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+        return f'<table class="ch6-params mathjax_process"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'

@@ -134,10 +134,15 @@ class _Grid:
         return int(math.ceil(ratio)), False
 
 
+_EPS = float(np.finfo(float).eps)
+#: A time this many units of round-off from a step end *is* the step end.
+_GRID_ULPS = 8.0
+
+
 class _HermiteDenseOutput(DenseOutput):
     """Cubic Hermite interpolant over one step (values and slopes at both ends).
 
-    Grid points return the stored step values exactly.
+    Grid points (to within a few units of round-off) return the stored step values.
     """
 
     def __init__(self, t_old: float, t: float, y_old: np.ndarray, y: np.ndarray,
@@ -156,9 +161,22 @@ class _HermiteDenseOutput(DenseOutput):
         self.f = f
 
     def __call__(self, t: Any) -> np.ndarray:
-        # Fast path: solve_ivp asks for the step end itself (t_eval on the grid).
-        if type(t) is np.ndarray and t.shape == (1,) and t[0] == self.t:
-            return self.y[:, None]
+        # Fast path: solve_ivp asks for the step end itself (t_eval on the grid, to
+        # within round-off: np.linspace and np.arange grids differ from the solver's
+        # correctly rounded one by an ulp here and there).
+        if type(t) is np.ndarray and t.ndim == 1 and 0 < t.size <= 2:
+            tol_new = _GRID_ULPS * _EPS * abs(self.t)
+            tol_old = _GRID_ULPS * _EPS * abs(self.t_old)
+            cols = []
+            for tf in t.tolist():
+                if abs(tf - self.t) <= tol_new:
+                    cols.append(self.y)
+                elif abs(tf - self.t_old) <= tol_old:   # an ulp past the previous step end
+                    cols.append(self.y_old)
+                else:
+                    break
+            else:
+                return cols[0][:, None] if len(cols) == 1 else np.stack(cols, axis=1)
         return super().__call__(t)
 
     def _interpolate(self, t: np.ndarray) -> np.ndarray:
@@ -173,10 +191,11 @@ class _HermiteDenseOutput(DenseOutput):
                 + np.multiply.outer(self.y, h01) + np.multiply.outer(h * self.f, h11))
 
     def _call_impl(self, t: np.ndarray) -> np.ndarray:
-        y = self._interpolate(np.atleast_1d(t))
-        tt = np.atleast_1d(t)
-        y[:, tt == self.t_old] = self.y_old[:, None]
-        y[:, tt == self.t] = self.y[:, None]
+        tt = np.atleast_1d(t).astype(float)
+        y = self._interpolate(tt)
+        scale = _GRID_ULPS * _EPS * max(abs(self.t), abs(self.t_old))
+        y[:, np.abs(tt - self.t_old) <= scale] = self.y_old[:, None]
+        y[:, np.abs(tt - self.t) <= scale] = self.y[:, None]
         return y[:, 0] if t.ndim == 0 else y
 
 

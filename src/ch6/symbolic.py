@@ -23,6 +23,14 @@ import sympy as sp
 __all__ = ["StateModel", "state_model", "transfer_function", "equilibrium"]
 
 
+def _dotted(x: sp.Symbol) -> str:
+    """LaTeX of the time derivative of a state symbol: the dot goes on the base letter
+    (``\\dot{E}_{\\mathrm{lost}}``, not a dot over the whole subscripted name)."""
+    tex = sp.latex(x)
+    base, sep, sub = tex.partition("_")
+    return r"\dot{" + base + "}" + sep + sub
+
+
 @dataclass
 class StateModel:
     """A first-order state model ``x' = f(t, x, u)`` with optional outputs ``y = h(t, x, u)``.
@@ -53,7 +61,7 @@ class StateModel:
 
     def equations(self) -> list[sp.Eq]:
         """The state equations as ``Eq(Derivative(x_i, t), f_i)`` for display."""
-        return [sp.Eq(sp.Symbol(r"\dot{" + sp.latex(x) + "}"), fi) for x, fi in zip(self.states, self.f)]
+        return [sp.Eq(sp.Symbol(_dotted(x)), fi) for x, fi in zip(self.states, self.f)]
 
     def subs(self, values: Mapping[Any, Any]) -> "StateModel":
         """The same model with parameters replaced by numbers (``{J: 2, b: 0.5}``)."""
