@@ -1,0 +1,36 @@
+# Jupyter Book (v1) configuration of the ch6 course companion.
+title: "Chapter 6 in Python: Numerical Simulation of Dynamic Systems"
+author: "The ch6 contributors"
+copyright: "2026"
+logo: ""
+only_build_toc_files: true
+exclude_patterns: [".venv/*", "_build/*", "src/*", "tests/*", "benchmarks/*", "tools/*", "requirements/*", "README.md", "**/.ipynb_checkpoints/*"]
+
+execute:
+  # Notebooks are stored executed; nbval (make test) guarantees the stored outputs
+  # are what the code produces today, so the book renders them as they are.
+  execute_notebooks: "off"
+
+parse:
+  myst_enable_extensions:
+    - amsmath
+    - dollarmath
+    - colon_fence
+    - deflist
+    - substitution
+
+html:
+  use_issues_button: false
+  use_repository_button: false
+  home_page_in_navbar: true
+
+sphinx:
+  config:
+    html_show_copyright: true
+    html_static_path: ["book/_static"]
+    html_css_files: ["ch6.css"]
+    nb_merge_streams: true
+    numfig: true
+    math_numfig: true
+  extra_extensions:
+    - sphinx-mathjax-offline   # MathJax shipped with the book: nothing loads from the network
