@@ -32,5 +32,17 @@ sphinx:
     nb_merge_streams: true
     numfig: true
     math_numfig: true
+    autodoc_member_order: bysource
+    autodoc_typehints: none
+    napoleon_numpy_docstring: true
+    napoleon_google_docstring: false
+    # No intersphinx (no network at build time): names of numpy/scipy/sympy types stay plain text.
+    nitpick_ignore_regex:
+      - ["py:class", ".*"]
+      - ["py:func", "(scipy|numpy|sympy)\\..*"]
+      - ["py:meth", "(scipy|numpy|sympy|OdeSolver)\\..*"]
+      - ["py:obj", ".*"]
   extra_extensions:
     - sphinx-mathjax-offline   # MathJax shipped with the book: nothing loads from the network
+    - sphinx.ext.autodoc
+    - sphinx.ext.napoleon

@@ -5,3 +5,6 @@ parts:
   - caption: Problems
     chapters:
       - file: book/problems/p6_01_disk_viscous_friction
+  - caption: Reference
+    chapters:
+      - file: book/reference

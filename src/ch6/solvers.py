@@ -2,15 +2,15 @@
 
 These are the Python twins of Simulink's fixed-step solvers:
 
-======  =====================  =====  ==========================  ====================
-class   Simulink solver        order  RHS evaluations per step    dense output
-======  =====================  =====  ==========================  ====================
-ODE1    ode1 (Euler)           1      1                           linear
-ODE2    ode2 (Heun)            2      2                           cubic Hermite
-ODE3    ode3 (Bogacki-Shampine) 3     3                           cubic Hermite
-ODE4    ode4 (classical RK4)   4      4                           cubic Hermite
-ODE5    ode5 (Dormand-Prince)  5      6                           Dormand-Prince quartic
-======  =====================  =====  ==========================  ====================
+=====  ========================  =====  ==================  ======================
+class  Simulink solver           order  RHS calls per step  dense output
+=====  ========================  =====  ==================  ======================
+ODE1   ode1 (Euler)              1      1                   linear
+ODE2   ode2 (Heun)               2      2                   cubic Hermite
+ODE3   ode3 (Bogacki-Shampine)   3      3                   cubic Hermite
+ODE4   ode4 (classical RK4)      4      4                   cubic Hermite
+ODE5   ode5 (Dormand-Prince)     5      6                   Dormand-Prince quartic
+=====  ========================  =====  ==================  ======================
 
 Each class is an :class:`scipy.integrate.OdeSolver` subclass, so it is used as::
 
