@@ -30,6 +30,7 @@ sphinx:
     html_static_path: ["book/_static"]
     html_css_files: ["ch6.css"]
     nb_merge_streams: true
+    nb_render_markdown_format: myst   # Markdown outputs (the status tables) get MyST tables and links
     numfig: true
     math_numfig: true
     autodoc_member_order: bysource

@@ -8,3 +8,4 @@ parts:
   - caption: Reference
     chapters:
       - file: book/reference
+      - file: book/status

@@ -1,11 +1,10 @@
-"""Tests of ch6.claims and ch6.params: pass/fail logic, rendering, machine-readable copy."""
+"""Tests of ch6.claims: pass/fail logic, rendering, machine-readable copy."""
 
 import json
 
 import pytest
 
 from ch6.claims import METADATA_KEY, ClaimError, Claims, collect
-from ch6.params import Parameters
 
 
 def test_numeric_claims_pass_and_fail():
@@ -49,18 +48,3 @@ def test_rendering_is_fixed_precision_and_machine_readable(tmp_path):
     rows = collect([p])
     assert len(rows) == 2 and rows[0]["problem"] == "6.1" and rows[0]["notebook"] == "p.ipynb"
     c.check()
-
-
-def test_parameters():
-    P = Parameters("6.1")
-    P.add("J", 2.0, "kg·m²", "assumed", symbol="J", note="tuned")
-    P.add("omega0", 20.0, "rad/s", "assumed", symbol=r"\omega_0")
-    P.derive("E0", 0.5 * P.J * P.omega0**2, "J", symbol="E_0")
-    assert P.E0 == 400.0 and P["E0"].provenance == "derived"
-    assert "derived" in str(P) and r"\(\omega_0\)" in P._repr_html_()
-    with pytest.raises(ValueError, match="provenance"):
-        P.add("b", 1.0, "", "guessed")
-    with pytest.raises(ValueError, match="already"):
-        P.add("J", 1.0, "", "stated")
-    with pytest.raises(AttributeError, match="no parameter"):
-        P.missing

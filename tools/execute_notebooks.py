@@ -2,7 +2,8 @@
 
 Usage: python tools/execute_notebooks.py [NOTEBOOK.ipynb ...]   (default: every notebook in book/)
 
-Each notebook runs with its own folder as the working directory. The wall time is stored
+Each notebook runs with its own folder as the working directory; book/status.ipynb, which
+summarises the others, is re-executed last every time. The wall time is stored
 in the notebook metadata (``metadata.ch6.execution_seconds``) for the status page; no
 per-cell timestamps or machine paths are stored.
 """
@@ -40,10 +41,13 @@ def execute(path: Path) -> float:
 
 def main(argv: list[str]) -> int:
     paths = [Path(p) for p in argv] or sorted((ROOT / "book").rglob("*.ipynb"))
-    paths = [p for p in paths if ".ipynb_checkpoints" not in p.parts and "_build" not in p.parts]
+    paths = [p.resolve() for p in paths if ".ipynb_checkpoints" not in p.parts and "_build" not in p.parts]
+    # The status page is computed from the other notebooks' metadata: run it last, always.
+    status = (ROOT / "book" / "status.ipynb").resolve()
+    paths = [p for p in paths if p != status] + ([status] if status.exists() else [])
     for p in paths:
-        s = execute(p.resolve())
-        print(f"{s:6.1f} s  {p}")
+        s = execute(p)
+        print(f"{s:6.1f} s  {p.relative_to(ROOT)}")
     return 0
 
 
