@@ -18,6 +18,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Iterable
 
+from ._text import text_table
+
 __all__ = ["Claim", "Claims", "ClaimError", "collect", "METADATA_KEY"]
 
 #: The output-metadata key under which a claims table stores its records in a notebook.
@@ -99,12 +101,7 @@ class Claims:
         return [[c.claim, c.stated, c.computed, c.tolerance, "pass" if c.passed else "FAIL"] for c in self._items]
 
     def __str__(self) -> str:
-        head = ["claim", "stated", "computed", "tolerance", "result"]
-        rows = [head] + self._rows()
-        widths = [max(len(r[i]) for r in rows) for i in range(len(head))]
-        lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths)).rstrip() for r in rows]
-        lines.insert(1, "  ".join("-" * w for w in widths))
-        return "\n".join(lines)
+        return text_table(["claim", "stated", "computed", "tolerance", "result"], self._rows())
 
     def __repr__(self) -> str:
         return str(self)

@@ -16,6 +16,8 @@ import html
 from dataclasses import dataclass
 from typing import Any, Iterator
 
+from ._text import text_table
+
 __all__ = ["Parameter", "Parameters", "PROVENANCES"]
 
 PROVENANCES = ("stated", "derived", "assumed")
@@ -88,12 +90,8 @@ class Parameters:
         return {k: p.value for k, p in self._p.items()}
 
     def __str__(self) -> str:
-        rows = [["symbol", "value", "unit", "provenance", "note"]]
-        rows += [[p.name, p.value_text(), p.unit, p.provenance, p.note] for p in self]
-        w = [max(len(r[i]) for r in rows) for i in range(5)]
-        lines = ["  ".join(c.ljust(x) for c, x in zip(r, w)).rstrip() for r in rows]
-        lines.insert(1, "  ".join("-" * x for x in w))
-        return "\n".join(lines)
+        return text_table(["symbol", "value", "unit", "provenance", "note"],
+                          [[p.name, p.value_text(), p.unit, p.provenance, p.note] for p in self])
 
     def __repr__(self) -> str:
         return str(self)
