@@ -125,5 +125,5 @@ def test_math_function():
 def test_check_on_grid():
     np.testing.assert_array_equal(B.check_on_grid([0.0, 0.02, 0.05], 1e-4), [0, 200, 500])
     np.testing.assert_array_equal(B.check_on_grid([0.0314 * 3, 0.0314 * 3 + 0.00314], 1e-5), [9420, 9734])
-    with pytest.raises(ValueError, match="not on the grid"):
+    with pytest.raises(ValueError, match=r"switching time 0\.01495 s is not on the grid"):
         B.check_on_grid([0.01495], 1e-4)

@@ -51,6 +51,19 @@ def test_rhs_runs_and_matches_closed_form():
     assert sol.y[0, -1] == pytest.approx(80 * (1 - np.exp(-1.0)), rel=1e-12)
 
 
+def test_rhs_with_a_block_fed_by_the_state():
+    """Dry friction: J w' = -Td sgn(w); the Sign block takes the state (feedback=True)."""
+    from ch6.blocks import sign
+    J, Td = sp.symbols("J T_d", positive=True)
+    w = sp.Function("w")(t)
+    s = sp.Symbol("s")
+    model = state_model([sp.Eq(J * w.diff(t), -Td * s)], [w], t, inputs=[s]).subs({J: 2, Td: 4})
+    f = model.rhs(lambda t, x: sign(x[0]), feedback=True)
+    np.testing.assert_allclose(f(0.0, np.array([3.0])), [-2.0])
+    np.testing.assert_allclose(f(0.0, np.array([0.0])), [0.0])
+    np.testing.assert_allclose(model.rhs(lambda t: 1.0)(0.0, np.array([3.0])), [-2.0])
+
+
 def test_rhs_errors():
     J = sp.Symbol("J", positive=True)
     th = sp.Function("theta")(t)

@@ -57,7 +57,7 @@ def _out(value: np.ndarray, scalar: bool) -> Any:
 def _after(t: Any, edge: float) -> Any:
     """Whether ``t`` is at or after ``edge`` (right-continuous): a bool for a scalar,
     a bool array for an array. A :class:`LeftLimit` time at the edge counts as before it."""
-    if _is_scalar(t):
+    if isinstance(t, float) or _is_scalar(t):       # float first: the ODE hot path
         tf = float(t)
         tol = _EDGE_ULPS * _EPS * max(abs(tf), abs(edge))
         return tf > edge + tol if isinstance(t, LeftLimit) else tf >= edge - tol
@@ -69,10 +69,9 @@ def _is_scalar(t: Any) -> bool:
     return isinstance(t, (float, int)) or (np.ndim(t) == 0 and not isinstance(t, np.ndarray))
 
 
-def _check_finite(**params: float) -> None:
-    for name, value in params.items():
-        if not np.isfinite(value):
-            raise ValueError(f"{name} must be finite, got {value!r}")
+def _check_finite(name: str, value: float) -> None:
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
 
 
 def step(t: Any, step_time: float = 1.0, initial_value: float = 0.0, final_value: float = 1.0) -> Any:
@@ -97,7 +96,7 @@ def step(t: Any, step_time: float = 1.0, initial_value: float = 0.0, final_value
     >>> step([0.0, 0.5, 1.0, 1.5], step_time=1.0, final_value=5.0)
     array([0., 0., 5., 5.])
     """
-    _check_finite(step_time=step_time)
+    _check_finite("step_time", step_time)
     on = _after(t, step_time)
     if isinstance(on, bool):
         return float(final_value if on else initial_value)
@@ -162,7 +161,7 @@ def pulse_generator(t: Any, amplitude: float = 1.0, period: float = 1.0, pulse_w
     if not 0.0 <= pulse_width <= 100.0:
         raise ValueError(f"Pulse Generator pulse_width is a percentage of the period and must lie in "
                          f"0-100, got {pulse_width!r}")
-    _check_finite(phase_delay=phase_delay)
+    _check_finite("phase_delay", phase_delay)
     w = pulse_width / 100.0
     if _is_scalar(t):
         phase = (float(t) - phase_delay) / period          # in cycles
@@ -387,7 +386,7 @@ def check_on_grid(times: Iterable[float], dt: float, t0: float = 0.0) -> np.ndar
     k = np.round((ts - t0) / dt)
     off = np.abs((ts - t0) / dt - k) > 1e-9 * np.maximum(1.0, np.abs(k))
     if off.any():
-        bad = ts[off][0]
+        bad = float(ts[off][0])
         lo = t0 + math.floor((bad - t0) / dt) * dt
         raise ValueError(f"switching time {bad!r} s is not on the grid t0 + k*dt (dt={dt!r}); the nearest "
                          f"grid times are {lo:.10g} and {lo + dt:.10g}. Choose dt so that it divides the "

@@ -75,14 +75,20 @@ class StateModel:
     def _free(self, expr: sp.Matrix) -> set:
         return expr.free_symbols - set(self.states) - set(self.inputs) - {self.t}
 
-    def rhs(self, u: Callable[[float], Any] | None = None) -> Callable[[float, np.ndarray], np.ndarray]:
+    def rhs(self, u: Callable[..., Any] | None = None, *, feedback: bool = False
+            ) -> Callable[[float, np.ndarray], np.ndarray]:
         """A numpy right-hand side ``fun(t, x)`` for ``solve_ivp``.
 
         Parameters
         ----------
         u : callable, optional
-            The input(s) as a function of time, returning one value per input (a scalar
-            for a single input). Required when the model has inputs.
+            The input(s), returning one value per input (a scalar for a single input).
+            Called as ``u(t)`` (a source block, e.g. a :mod:`ch6.blocks` Step), or as
+            ``u(t, x)`` with ``feedback=True`` (a block fed by the states, such as the
+            Sign block of dry friction: ``lambda t, x: sign(x[1])``). Required when the
+            model has inputs.
+        feedback : bool, default False
+            Whether ``u`` takes the state as well.
 
         Raises
         ------
@@ -99,11 +105,13 @@ class StateModel:
         args = [self.t, *self.states, *self.inputs]
         F = sp.lambdify(args, list(self.f), modules="numpy", cse=True)
         n_in = len(self.inputs)
+        # x.tolist() hands the lambdified code Python floats, about twice as fast as numpy scalars.
         if n_in == 0:
-            return lambda t, x: np.array(F(t, *x), dtype=float)
+            return lambda t, x: np.array(F(t, *x.tolist()), dtype=float)
+        inp = u if feedback else (lambda t, x: u(t))
         if n_in == 1:
-            return lambda t, x: np.array(F(t, *x, u(t)), dtype=float)
-        return lambda t, x: np.array(F(t, *x, *u(t)), dtype=float)
+            return lambda t, x: np.array(F(t, *x.tolist(), inp(t, x)), dtype=float)
+        return lambda t, x: np.array(F(t, *x.tolist(), *inp(t, x)), dtype=float)
 
     def evaluate(self, expr: Any, t: Any, x: np.ndarray, u: Any = ()) -> np.ndarray:
         """Evaluate an expression in ``t``, the states and inputs along a trajectory
