@@ -221,3 +221,11 @@ def test_left_limit_is_a_float():
 def test_zero_length_span():
     sol = solve_ivp(lambda t, y: -y, (1.0, 1.0), [2.0], method=ODE4, dt=0.1)
     assert sol.success and sol.y[0, -1] == 2.0
+
+
+def test_vectorized_fun():
+    def f(t, y):  # y has shape (n, k) when vectorized
+        return -y
+    sol = solve_ivp(f, (0, 1), [1.0, 2.0], method=ODE4, dt=0.01, vectorized=True)
+    np.testing.assert_allclose(sol.y[:, -1], np.array([1.0, 2.0]) * math.exp(-1.0), rtol=1e-9)
+    assert sol.nfev == 401
