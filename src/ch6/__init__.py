@@ -6,6 +6,7 @@ solvers    Fixed-step Runge-Kutta solvers (Simulink ode1-ode5) for ``solve_ivp``
 blocks     Simulink source and nonlinear blocks as numpy-vectorised functions.
 lti        Transfer Fcn / State-Space blocks and the MATLAB ``lsim`` twin.
 symbolic   From sympy equations of motion to a state model, linearisation, G(s).
+accuracy   Step studies: the error as the step is refined.
 params     Parameter tables with units and provenance.
 claims     The claims table: stated value, computed value, asserted.
 plotting   The book's figure style and a Scope-like plot.
