@@ -6,7 +6,7 @@ from scipy.integrate import solve_ivp
 
 from ch6 import ODE4
 from ch6.blocks import step
-from ch6.lti import StateSpace, lsim
+from ch6.lti import StateSpace, fit_sinusoid, lsim
 
 
 def test_from_tf_first_order():
@@ -95,3 +95,15 @@ def test_lsim_errors():
         lsim(([1], [1, 1]), t[:5], t)
     with pytest.raises(TypeError):
         lsim("G", t, t)
+
+
+def test_fit_sinusoid_recovers_the_frequency_response():
+    # steady response of 1/(s + 2) to sin(3t): |G| = 1/sqrt(13), arg G = -atan(3/2)
+    t = np.linspace(0, 10, 10001)
+    u = np.sin(3 * t)
+    y, _, _ = lsim(([1.0], [1.0, 2.0]), u, t, hold="foh")
+    A, phi = fit_sinusoid(t[t > 5], y[t > 5], 3.0)
+    assert A == pytest.approx(1 / np.sqrt(13), rel=1e-5)
+    assert phi == pytest.approx(-np.arctan(1.5), abs=1e-5)
+    with pytest.raises(ValueError, match="same length"):
+        fit_sinusoid(t, y[:-1], 3.0)

@@ -6,6 +6,8 @@ the Python twin of MATLAB's ``lsim``.
   input: what the Transfer Fcn or State-Space block does inside a Simulink model.
 * :func:`lsim` simulates a system for a sampled input, as MATLAB ``lsim(sys, u, t, x0)``
   does, with the input hold stated explicitly.
+* :func:`fit_sinusoid` measures the amplitude and phase of a steady sinusoidal response,
+  to compare with ``|G(jω)|`` and ``arg G(jω)``.
 
 MATLAB and scipy differ in how they join the input samples. MATLAB's ``lsim`` chooses by
 itself: it holds a non-smooth input (a pulse made of ``Fa(1:51) = 8``) constant from one
@@ -22,7 +24,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from scipy import signal
 
-__all__ = ["StateSpace", "lsim"]
+__all__ = ["StateSpace", "lsim", "fit_sinusoid"]
 
 
 def _matrix(a: Any, name: str) -> np.ndarray:
@@ -97,10 +99,6 @@ class StateSpace:
     def to_scipy(self) -> signal.StateSpace:
         """The same model as a :class:`scipy.signal.StateSpace`."""
         return signal.StateSpace(self.A, self.B, self.C, self.D)
-
-    def derivative(self, x: np.ndarray, u: Any) -> np.ndarray:
-        """``A x + B u`` for a state ``x`` and input value(s) ``u``."""
-        return self.A @ x + self.B @ np.atleast_1d(u)
 
     def output(self, x: np.ndarray, u: Any) -> np.ndarray:
         """``C x + D u``. ``x`` may be one state (n,) or a trajectory (n, N), and ``u``
@@ -188,3 +186,26 @@ def lsim(sys: Any, u: Any, t: Any, x0: Any = None, hold: str = "zoh") -> tuple[n
     if x.ndim == 1:
         x = x[:, None]
     return np.asarray(y), tout, x
+
+
+def fit_sinusoid(t: Any, y: Any, omega: float) -> tuple[float, float]:
+    """Amplitude and phase of ``y ≈ A sin(omega t + phi)``, by least squares.
+
+    Fits ``a sin(omega t) + c cos(omega t)`` to the samples (give only the steady part of
+    a response), so ``A = hypot(a, c)`` and ``phi = atan2(c, a)``; for an input
+    ``sin(omega t)`` these are ``|G(j omega)|`` and ``arg G(j omega)``.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 1, 201)
+    >>> A, phi = fit_sinusoid(t, 0.3 * np.sin(10 * t - 0.5), 10.0)
+    >>> print(f"{A:.4f} {phi:.4f}")
+    0.3000 -0.5000
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.shape != y.shape or t.ndim != 1 or t.size < 3:
+        raise ValueError("t and y must be 1-D arrays of the same length (at least 3 samples)")
+    basis = np.column_stack([np.sin(omega * t), np.cos(omega * t)])
+    (a, c), *_ = np.linalg.lstsq(basis, y, rcond=None)
+    return float(np.hypot(a, c)), float(np.arctan2(c, a))
