@@ -3,9 +3,13 @@
 Usage: python tools/execute_notebooks.py [NOTEBOOK.ipynb ...]   (default: every notebook in book/)
 
 Each notebook runs with its own folder as the working directory; book/status.ipynb, which
-summarises the others, is re-executed last every time. The wall time is stored
-in the notebook metadata (``metadata.ch6.execution_seconds``) for the status page; no
-per-cell timestamps or machine paths are stored.
+summarises the others, is re-executed last every time.
+
+The saved notebook depends only on its code and the package, so re-executing an unchanged
+notebook leaves it byte-identical (a clean ``git status``): no per-cell timestamps, no
+machine paths, no wall time in the notebook, and consecutive stream outputs of the same
+name are merged into one (as nbval compares them). The wall time of each notebook goes to
+``_build/timings.json`` instead (see ``ch6_timings``), which the status page reads.
 """
 
 from __future__ import annotations
@@ -18,6 +22,24 @@ import nbformat
 from nbclient import NotebookClient
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from ch6_timings import record_timings  # noqa: E402
+
+
+def normalise_streams(outputs: list) -> list:
+    """Merge consecutive stream outputs of the same name (stdout chunks split by timing)."""
+    merged: list = []
+    for out in outputs:
+        prev = merged[-1] if merged else None
+        if (out.get("output_type") == "stream" and prev is not None
+                and prev.get("output_type") == "stream" and prev.get("name") == out.get("name")):
+            prev["text"] = "".join(prev["text"]) + "".join(out["text"])
+        else:
+            if out.get("output_type") == "stream":
+                out["text"] = "".join(out["text"])
+            merged.append(out)
+    return merged
 
 
 def execute(path: Path) -> float:
@@ -27,12 +49,16 @@ def execute(path: Path) -> float:
     start = time.perf_counter()
     client.execute()
     seconds = time.perf_counter() - start
-    nb.metadata.setdefault("ch6", {})["execution_seconds"] = round(seconds, 1)
+    ch6 = nb.metadata.get("ch6", {})
+    ch6.pop("execution_seconds", None)  # old notebooks stored it; timings live in _build now
+    if not ch6:
+        nb.metadata.pop("ch6", None)
     nb.metadata["language_info"] = {k: v for k, v in nb.metadata.get("language_info", {}).items()
                                     if k in ("name", "version", "mimetype", "file_extension")}
     for cell in nb.cells:
         if cell.cell_type == "code":
-            for out in cell.get("outputs", []):
+            cell.outputs = normalise_streams(cell.get("outputs", []))
+            for out in cell.outputs:
                 if out.get("output_type") == "error" or out.get("name") == "stderr":
                     raise RuntimeError(f"{path}: a cell wrote an error or to stderr:\n{out}")
     nbformat.write(nb, path)
@@ -41,13 +67,21 @@ def execute(path: Path) -> float:
 
 def main(argv: list[str]) -> int:
     paths = [Path(p) for p in argv] or sorted((ROOT / "book").rglob("*.ipynb"))
-    paths = [p.resolve() for p in paths if ".ipynb_checkpoints" not in p.parts and "_build" not in p.parts]
-    # The status page is computed from the other notebooks' metadata: run it last, always.
+    paths = [p.resolve() for p in paths
+             if ".ipynb_checkpoints" not in p.parts and "_build" not in p.parts]
+    # The status page summarises the other notebooks: run it last, always.
     status = (ROOT / "book" / "status.ipynb").resolve()
-    paths = [p for p in paths if p != status] + ([status] if status.exists() else [])
+    paths = [p for p in paths if p != status]
+    timings = {}
     for p in paths:
         s = execute(p)
+        timings[p] = s
         print(f"{s:6.1f} s  {p.relative_to(ROOT)}")
+    record_timings(timings)  # before the status page, which reads them
+    if status.exists():
+        s = execute(status)
+        record_timings({status: s})
+        print(f"{s:6.1f} s  {status.relative_to(ROOT)}")
     return 0
 
 
