@@ -302,6 +302,8 @@ def abs_block(u: Any) -> Any:
 def coulomb_viscous_friction(u: Any, offset: float = 1.0, gain: float = 1.0) -> Any:
     """Simulink **Coulomb & Viscous Friction** block: ``sign(u)*(gain*|u| + offset)``.
 
+    The output at ``u == 0`` is 0, as Simulink's ``sgn(0)`` is 0.
+
     Parameters
     ----------
     u : float or array_like
@@ -310,8 +312,6 @@ def coulomb_viscous_friction(u: Any, offset: float = 1.0, gain: float = 1.0) -> 
         "Coulomb friction value (Offset)" (>= 0): the force at any non-zero velocity.
     gain : float
         "Coefficient of viscous friction (Gain)" (>= 0).
-
-    The output at ``u == 0`` is 0 (Simulink's sgn(0) = 0).
     """
     if offset < 0 or gain < 0:
         raise ValueError(f"Coulomb & Viscous Friction needs offset >= 0 and gain >= 0, "
