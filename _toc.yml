@@ -15,5 +15,6 @@ parts:
       - file: book/problems/p6_09_rlc_lsim
   - caption: Reference
     chapters:
+      - file: book/notes
       - file: book/reference
       - file: book/status
