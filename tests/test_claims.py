@@ -48,3 +48,14 @@ def test_rendering_is_fixed_precision_and_machine_readable(tmp_path):
     rows = collect([p])
     assert len(rows) == 2 and rows[0]["problem"] == "6.1" and rows[0]["notebook"] == "p.ipynb"
     c.check()
+
+
+def test_html_typesets_inline_math_and_escapes_the_rest():
+    c = Claims("6.4")
+    c.fact("$G(s) = 1/(2s^2 + 5s + 200)$ from the law", holds=True,
+           evidence="sympy: $1/(2s^2 + 5s + 200)$ <ok>", stated="$1/(2s^2 + 5s + 200)$")
+    page = c._repr_html_()
+    assert "mathjax_process" in page
+    assert r"\(G(s) = 1/(2s^2 + 5s + 200)\)" in page and "$" not in page
+    assert "&lt;ok&gt;" in page and "<ok>" not in page
+    assert "$1/(2s^2 + 5s + 200)$" in str(c)        # the plain text keeps what was written

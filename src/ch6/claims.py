@@ -11,7 +11,6 @@ compares), and it carries a machine-readable copy of itself in the output's meta
 
 from __future__ import annotations
 
-import html
 import json
 import math
 from dataclasses import asdict, dataclass
@@ -19,6 +18,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from ._text import text_table
+from .tables import html_cell
 
 __all__ = ["Claim", "Claims", "ClaimError", "collect", "METADATA_KEY"]
 
@@ -82,7 +82,11 @@ class Claims:
                                  tol_text, bool(ok), "numeric"))
 
     def fact(self, claim: str, holds: bool, evidence: str, stated: str = "yes") -> None:
-        """A qualitative claim (``holds`` computed from the results) with the evidence."""
+        """A qualitative claim (``holds`` computed from the results) with the evidence.
+
+        Any text of a claim may hold inline math as ``$...$`` (``"$G(s) = 1/(2s^2 + 5)$"``);
+        the book typesets it, the plain text keeps it as written.
+        """
         self._items.append(Claim(self.problem, claim, stated, evidence, "", bool(holds), "qualitative"))
 
     @property
@@ -111,9 +115,9 @@ class Claims:
         body = []
         for r, c in zip(self._rows(), self._items):
             cls = "ch6-pass" if c.passed else "ch6-fail"
-            cells = "".join(f"<td>{html.escape(x)}</td>" for x in r[:4])
+            cells = "".join(f"<td>{html_cell(x)}</td>" for x in r[:4])
             body.append(f'<tr class="{cls}">{cells}<td>{"✔ pass" if c.passed else "✘ FAIL"}</td></tr>')
-        return (f'<table class="ch6-claims"><thead><tr>{head}</tr></thead>'
+        return (f'<table class="ch6-claims mathjax_process"><thead><tr>{head}</tr></thead>'
                 f'<tbody>{"".join(body)}</tbody></table>')
 
     def _repr_mimebundle_(self, include: Any = None, exclude: Any = None) -> tuple[dict, dict]:
