@@ -91,3 +91,83 @@ def test_evaluate_along_a_trajectory():
     tt = np.linspace(0, 1, 5)
     np.testing.assert_allclose(model.evaluate(X**2, tt, np.exp(-tt)[None, :]), np.exp(-2 * tt))
     np.testing.assert_allclose(model.evaluate(sp.Integer(3), tt, np.exp(-tt)[None, :]), 3.0)
+
+
+# --- recover_parameters: physical parameters from printed numeric matrices -------------
+
+def _pantograph():
+    from ch6.symbolic import recover_parameters
+    m1, m2, k1, k2, b1, b2 = sp.symbols("m_1 m_2 k_1 k_2 b_1 b_2", positive=True)
+    A = sp.Matrix([[0, 1, 0, 0], [-(k1 + k2) / m1, -b1 / m1, k2 / m1, b1 / m1],
+                   [0, 0, 0, 1], [k2 / m2, b1 / m2, -k2 / m2, -(b1 + b2) / m2]])
+    B = sp.Matrix([[0, 0], [k1 / m1, 0], [0, 0], [0, 1 / m2]])
+    A_printed = [["0", "1", "0", "0"], ["-9888.9", "-14.444", "777.778", "14.444"],
+                 ["0", "0", "0", "1"], ["411.76", "7.6471", "-411.76", "-9.4118"]]
+    B_printed = [["0", "0"], ["9111.1", "0"], ["0", "0"], ["0", "0.058824"]]
+    unknowns = [m1, m2, k1, k2, b1, b2]
+    return recover_parameters([A, B], [A_printed, B_printed], unknowns), unknowns
+
+
+def test_recover_parameters_solves_a_determined_subset_exactly():
+    r, unknowns = _pantograph()
+    assert len(r.used) == len(unknowns) and r.used[0] == "B[4,2]"    # 1/m2: one unknown
+    m1, m2, k1, k2, b1, b2 = unknowns
+    assert r.solved[m2] == 1 / sp.Rational("0.058824")                  # exact decimals
+    used = [e for e in r.entries() if e.solved]
+    assert all(e.recomputed == sp.Rational(e.printed) for e in used)    # solved exactly
+    # the rounding of the solved entries propagates: the raw solution misses b1/m2 ...
+    assert not r.agree() and r.worst() > 1
+    # ... but the round values the author started from reproduce every printed entry
+    round_values = r.rounded(3)
+    assert round_values == {m1: 9, m2: 17, k1: 82000, k2: 7000, b1: 130, b2: 30}
+    assert r.agree(round_values) and r.worst(round_values) <= 1
+    r.check(round_values)
+    with pytest.raises(ValueError, match=r"A\[4,2\] = b_1/m_2: printed 7.6471"):
+        r.check()
+
+
+def test_recover_parameters_table_lists_every_parameter_entry():
+    r, unknowns = _pantograph()
+    text = str(r.table(r.rounded(3)))
+    lines = text.splitlines()
+    assert len(lines) == 2 + 10                          # header, rule, 10 non-constant entries
+    assert max(map(len, lines)) <= 88
+    assert "A[4,2]  b_1/m_2" in text and " NO" not in text
+    assert "0.0588235" in text                           # one digit more than printed
+    assert len(str(r.table(constants=True)).splitlines()) == 2 + 16 + 8
+
+
+def test_recover_parameters_printed_digits_from_strings_and_floats():
+    from ch6.symbolic import recover_parameters
+    J, k = sp.symbols("J k", positive=True)
+    A = sp.Matrix([[0, 1], [-k / J, 0]])
+    B = sp.Matrix([0, 1 / J])
+    r = recover_parameters([A, B], [[["0", "1"], ["-20,000", "0"]], ["0", "3.3333"]], [J, k])
+    e = {x.name: x for x in r.entries(r.rounded(2))}
+    assert e["A[2,1]"].half_unit == sp.Rational(1, 2)                  # "20,000": units
+    assert e["B[2,1]"].half_unit == sp.Rational(1, 2) * sp.Rational(10) ** -4
+    r2 = recover_parameters([A, B], [[[0, 1], [-2e4, 0]], [0.0, 3.3333]], [J, k])
+    assert r2.solved == r.solved
+    e2 = {x.name: x for x in r2.entries()}
+    assert e2["A[2,1]"].half_unit == sp.Rational(1, 20)                # repr "-20000.0"
+
+
+def test_recover_parameters_errors():
+    from ch6.symbolic import recover_parameters
+    m, k, b = sp.symbols("m k b", positive=True)
+    A = sp.Matrix([[0, 1], [-k / m, -b / m]])
+    with pytest.raises(ValueError, match="determine only 2 of the 3 unknowns"):
+        recover_parameters(A, [["0", "1"], ["-100", "-2"]], [m, k, b])
+    with pytest.raises(ValueError, match=r"symbols \['b'\] that are not unknowns"):
+        recover_parameters(A, [["0", "1"], ["-100", "-2"]], [m, k])
+    with pytest.raises(ValueError, match="shape"):
+        recover_parameters(A, [["0", "1", "0"], ["-100", "-2", "0"]], [k, b])
+    with pytest.raises(ValueError, match="cannot read the printed entry 'x1'"):
+        recover_parameters(A, [["0", "1"], ["x1", "-2"]], [k, b])
+    with pytest.raises(ValueError, match="unknowns must be"):
+        recover_parameters(A, [["0", "1"], ["-100", "-2"]], [])
+    r = recover_parameters(A.subs(m, 2), [["0", "1"], ["-100", "-2"]], [k, b])
+    with pytest.raises(ValueError, match="no entry for"):
+        r.entries({k: 200})
+    with pytest.raises(ValueError, match="positive whole number"):
+        r.rounded(0)

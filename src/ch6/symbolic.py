@@ -255,3 +255,265 @@ def equilibrium(model: StateModel, u_op: Sequence[Any] = (), guess: Sequence[flo
     if not real:
         raise ValueError("no real equilibrium found; pass guess= for a numerical search")
     return real[0]
+
+
+# --- Recovering physical parameters from printed numeric matrices ----------------------
+#
+# Several worked solutions print only the numeric state matrices (A, B) of a model whose
+# symbolic form they also give. The physical parameters follow from a few entries; the
+# other entries are redundant and must agree with them to the printed rounding.
+
+
+def _printed_value(value: Any) -> tuple[sp.Rational, sp.Rational]:
+    """The exact rational a printed number stands for, and half a unit of its last digit.
+
+    ``value`` is the number as printed: a string (``"777.778"``, ``"20,000"``,
+    ``"-1.2e-4"``) or a number, whose shortest repr is taken as the printed digits.
+    """
+    if isinstance(value, (sp.Basic, np.generic)):
+        value = float(value)
+    if isinstance(value, bool) or not isinstance(value, (str, int, float)):
+        raise TypeError(f"a printed entry must be a string or a number, got {value!r}")
+    text = value if isinstance(value, str) else repr(value)
+    text = text.strip().replace(",", "").replace("_", "")
+    mantissa, _, exponent = text.lower().partition("e")
+    try:
+        exact = sp.Rational(text)
+        exp10 = int(exponent) if exponent else 0
+    except (TypeError, ValueError, SyntaxError):
+        raise ValueError(f"cannot read the printed entry {value!r} as a number") from None
+    if not exact.is_finite:
+        raise ValueError(f"the printed entry {value!r} is not a finite number")
+    decimals = len(mantissa.partition(".")[2]) - exp10
+    return exact, sp.Rational(1, 2) * sp.Rational(10) ** (-decimals)
+
+
+def _sig(x: sp.Rational, digits: int) -> sp.Rational:
+    """``x`` rounded to ``digits`` significant digits, exactly."""
+    if x == 0:
+        return sp.Integer(0)
+    return sp.Rational(f"{float(x):.{digits - 1}e}")
+
+
+@dataclass
+class EntryCheck:
+    """One matrix entry: its symbolic form, the printed number, the value recomputed from
+    the parameters, and whether the two agree to the printed rounding."""
+
+    name: str
+    expression: sp.Expr
+    printed: str
+    recomputed: sp.Expr
+    half_unit: sp.Rational
+    solved: bool
+
+    @property
+    def difference(self) -> float:
+        """``recomputed - printed`` (exact arithmetic, then a float)."""
+        return float(self.recomputed - _printed_value(self.printed)[0])
+
+    @property
+    def agrees(self) -> bool:
+        """``|recomputed - printed| <= half a unit of the last printed digit``."""
+        return bool(abs(self.recomputed - _printed_value(self.printed)[0]) <= self.half_unit)
+
+
+@dataclass
+class Recovery:
+    """The result of :func:`recover_parameters`.
+
+    Attributes
+    ----------
+    unknowns : list of sympy.Symbol
+        The parameters solved for.
+    solved : dict
+        ``{symbol: exact sympy number}``: the solution of the equations ``entry = printed``
+        for the entries in :attr:`used` (as many as there are unknowns).
+    used : list of str
+        The entries solved exactly (``"B[2,1]"``, 1-based as in MATLAB); every other entry
+        is a redundant check.
+    """
+
+    unknowns: list
+    solved: dict
+    used: list
+    _entries: list = field(repr=False)       # (name, expression, printed string)
+
+    def rounded(self, significant: int) -> dict:
+        """The solved values rounded to ``significant`` digits (the round physical values
+        a textbook author starts from), exact, as ``{symbol: sympy.Rational}``."""
+        if not isinstance(significant, int) or significant < 1:
+            raise ValueError(f"significant must be a positive whole number of digits, got {significant!r}")
+        return {s: _sig(v, significant) for s, v in self.solved.items()}
+
+    def entries(self, values: Mapping[Any, Any] | None = None) -> list[EntryCheck]:
+        """Every entry recomputed from ``values`` (default: :attr:`solved`)."""
+        vals = self._values(values)
+        out = []
+        for name, expr, printed in self._entries:
+            exact, half = _printed_value(printed)
+            out.append(EntryCheck(name, expr, printed, sp.nsimplify(expr.subs(vals)), half,
+                                  name in self.used))
+        return out
+
+    def agree(self, values: Mapping[Any, Any] | None = None) -> bool:
+        """Whether every entry recomputed from ``values`` agrees with its print."""
+        return all(e.agrees for e in self.entries(values))
+
+    def worst(self, values: Mapping[Any, Any] | None = None) -> float:
+        """The largest ``|recomputed - printed|`` in units of half the last printed digit
+        (at most 1 when every entry agrees)."""
+        return max(float(abs(e.recomputed - _printed_value(e.printed)[0]) / e.half_unit)
+                   for e in self.entries(values))
+
+    def table(self, values: Mapping[Any, Any] | None = None, *, constants: bool = False) -> "Any":
+        """A :class:`ch6.tables.Table` of the entries recomputed from ``values``: entry,
+        symbolic form, printed, recomputed (one digit more than printed), difference,
+        the difference the printed rounding allows (half a unit of the last digit),
+        the role (``solve``: one of the entries solved for the unknowns; ``check``: a
+        redundant entry) and whether it agrees. Entries that hold no
+        parameter (the 0 and 1 of a state matrix) are left out unless ``constants``."""
+        from .tables import Table
+        rows = []
+        for e in self.entries(values):
+            if not constants and not (e.expression.free_symbols & set(self.unknowns)):
+                continue
+            half = e.half_unit
+            decimals = max(0, -int(sp.floor(sp.log(2 * half, 10)))) + 1
+            diff = e.recomputed - _printed_value(e.printed)[0]
+            rows.append([e.name, str(e.expression), e.printed,
+                         f"{float(e.recomputed):.{decimals}f}",
+                         "0" if diff == 0 else f"{float(diff):.1e}", f"±{float(half):.0e}",
+                         "solve" if e.solved else "check", "yes" if e.agrees else "NO"])
+        return Table(["entry", "symbolic", "printed", "recomputed", "difference", "allowed",
+                      "role", "ok"], rows, align="llrrrrll")
+
+    def check(self, values: Mapping[Any, Any] | None = None) -> None:
+        """Raise ``ValueError`` naming every entry that does not agree with its print."""
+        bad = [e for e in self.entries(values) if not e.agrees]
+        if bad:
+            lines = [f"{e.name} = {e.expression}: printed {e.printed}, recomputed "
+                     f"{float(e.recomputed):.6g} (allowed ±{float(e.half_unit):.1e})" for e in bad]
+            raise ValueError("entries that do not agree with the printed rounding:\n" + "\n".join(lines))
+
+    def _values(self, values: Mapping[Any, Any] | None) -> dict:
+        if values is None:
+            return dict(self.solved)
+        missing = [s for s in self.unknowns if s not in values]
+        if missing:
+            raise ValueError(f"values has no entry for {missing}; give every unknown a value")
+        return {s: sp.nsimplify(values[s], rational=True) if isinstance(values[s], float)
+                else sp.sympify(values[s]) for s in self.unknowns}
+
+
+def recover_parameters(symbolic: Any, printed: Any, unknowns: Sequence[sp.Symbol], *,
+                       names: Sequence[str] | None = None) -> Recovery:
+    """Recover physical parameters from numeric matrices printed with a symbolic model.
+
+    The entries of the symbolic matrices are equations ``expression = printed number`` in
+    the unknowns. They are taken one at a time, those with the fewest unknowns (and then
+    the most printed digits) first; an entry is *used* when it raises the rank of the
+    system (its Jacobian at a generic point), until there are as many independent
+    equations as unknowns. sympy solves these exactly (the printed numbers read as exact
+    decimals). Every other entry is redundant: :meth:`Recovery.table` shows whether it
+    agrees with the print to the printed rounding.
+
+    Parameters
+    ----------
+    symbolic : sympy.Matrix or sequence of sympy.Matrix
+        The symbolic matrices (``A``, or ``[A, B]`` to solve from both).
+    printed : array_like or sequence of array_like
+        The matrices as printed, entry for entry the same shape. Give entries as strings
+        (``"777.778"``, ``"20,000"``) so that the number of printed digits is known; a
+        float counts the digits of its shortest repr.
+    unknowns : sequence of sympy.Symbol
+        The parameters to solve for.
+    names : sequence of str, optional
+        Names of the matrices in the table (default ``"A"``, ``"B"``, ...).
+
+    Returns
+    -------
+    Recovery
+
+    Raises
+    ------
+    ValueError
+        If the shapes differ, an entry cannot be read, the entries do not determine every
+        unknown, or the equations have no unique positive real solution.
+
+    Examples
+    --------
+    >>> m, k = sp.symbols("m k", positive=True)
+    >>> A = sp.Matrix([[0, 1], [-k / m, 0]])
+    >>> B = sp.Matrix([[0], [1 / m]])
+    >>> r = recover_parameters([A, B], [[["0", "1"], ["-33.333", "0"]], [["0"], ["0.33333"]]], [m, k])
+    >>> {str(s): f"{float(v):.4f}" for s, v in r.solved.items()}
+    {'m': '3.0000', 'k': '100.0000'}
+    >>> r.used
+    ['B[2,1]', 'A[2,1]']
+    >>> r.agree(r.rounded(3))
+    True
+    """
+    single = isinstance(symbolic, sp.MatrixBase)
+    sym_list = [symbolic] if single else list(symbolic)
+    printed_list = [printed] if single else list(printed)
+    if len(sym_list) != len(printed_list):
+        raise ValueError(f"{len(sym_list)} symbolic matrices but {len(printed_list)} printed ones")
+    if names is None:
+        names = ["ABCDEFGH"[i] for i in range(len(sym_list))]
+    if len(names) != len(sym_list):
+        raise ValueError(f"{len(sym_list)} matrices but {len(names)} names")
+    unknowns = list(unknowns)
+    if not unknowns or not all(isinstance(s, sp.Symbol) for s in unknowns):
+        raise ValueError("unknowns must be a non-empty sequence of sympy Symbols")
+    entries = []
+    for name, S, Pm in zip(names, sym_list, printed_list):
+        S = sp.Matrix(S)
+        Pm = np.array(Pm, dtype=object)
+        if Pm.ndim == 1 and S.shape[1] == 1:
+            Pm = Pm[:, None]
+        if Pm.shape != S.shape:
+            raise ValueError(f"{name}: the printed matrix has shape {Pm.shape}, the symbolic one {S.shape}")
+        for i in range(S.rows):
+            for j in range(S.cols):
+                p = Pm[i, j]
+                _printed_value(p)                              # fails early on a bad entry
+                entries.append((f"{name}[{i + 1},{j + 1}]", sp.sympify(S[i, j]),
+                                p if isinstance(p, str) else repr(p)))
+    others = set().union(*(e[1].free_symbols for e in entries)) - set(unknowns)
+    if others:
+        raise ValueError(f"the matrices contain symbols {sorted(map(str, others))} that are not "
+                         f"unknowns; substitute their values first")
+
+    def digits(p: str) -> int:
+        return len(p.strip().lstrip("-+").replace(",", "").replace(".", "").lower()
+                   .partition("e")[0].lstrip("0"))
+
+    candidates = [e for e in entries if e[1].free_symbols & set(unknowns)]
+    candidates.sort(key=lambda e: (len(e[1].free_symbols), -digits(e[2])))
+    rng = np.random.default_rng(12345)
+    point = {s: sp.Float(v) for s, v in zip(unknowns, rng.uniform(0.5, 2.0, len(unknowns)))}
+    rows: list = []
+    used, eqs = [], []
+    for name, expr, p in candidates:
+        grad = [float(expr.diff(s).subs(point)) for s in unknowns]
+        if np.linalg.matrix_rank(np.array(rows + [grad]), tol=1e-9) > len(rows):
+            rows.append(grad)
+            used.append(name)
+            eqs.append(sp.Eq(expr, _printed_value(p)[0]))
+        if len(rows) == len(unknowns):
+            break
+    if len(rows) < len(unknowns):
+        raise ValueError(f"the entries determine only {len(rows)} of the {len(unknowns)} "
+                         f"unknowns {unknowns}; add the matrix whose entries hold the "
+                         f"others, or substitute the ones that are known")
+    sols = sp.solve(eqs, unknowns, dict=True)
+    good = [s for s in sols if len(s) == len(unknowns)
+            and all(v.is_real and v > 0 for v in s.values())]
+    if len(good) != 1:
+        raise ValueError(f"the equations {eqs} have {len(good)} positive real solutions, not one")
+    solved = {s: good[0][s] for s in unknowns}
+    return Recovery(unknowns, solved, used, entries)
+
+
+__all__ += ["recover_parameters", "Recovery", "EntryCheck"]
