@@ -1,6 +1,7 @@
 """Tests of ch6.solvers: order of accuracy, grid, nfev, dense output, events, errors."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -187,7 +188,8 @@ def test_instability_ends_the_run_with_a_clear_message(method):
         sol = solve_ivp(lambda t, y: -1000.0 * y, (0, 50), [1.0], method=method, dt=0.01)
     assert not sol.success
     assert sol.status == -1
-    assert "non-finite" in sol.message and "stability limit" in sol.message and "dt = 0.01" in sol.message
+    assert "without bound" in sol.message and "stability limit" in sol.message
+    assert "dt = 0.01" in sol.message
     assert np.all(np.isfinite(sol.y))  # no NaN reaches the output
     assert sol.t[-1] < 50
 
@@ -229,3 +231,97 @@ def test_vectorized_fun():
     sol = solve_ivp(f, (0, 1), [1.0, 2.0], method=ODE4, dt=0.01, vectorized=True)
     np.testing.assert_allclose(sol.y[:, -1], np.array([1.0, 2.0]) * math.exp(-1.0), rtol=1e-9)
     assert sol.nfev == 401
+
+
+# --- growth without bound, bad right-hand sides, bad t_span (issue 6, item 5) ----------
+
+@pytest.mark.parametrize("method", ALL)
+def test_growth_without_bound_stops_well_before_overflow(method):
+    # y' = -100 y at dt = 0.1: |R(h lambda)| = 291 per RK4 step; before, ODE4 reported
+    # success with y = 2.45e246 (its finiteness check y.dot(y) overflowed silently).
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # no overflow warning may be raised
+        sol = solve_ivp(lambda t, y: -100.0 * y, (0, 100), [1.0], method=method, dt=0.1)
+    if method is ODE1:  # |1 - 10| = 9 per step: 9**k passes 1e100 at step 105
+        assert sol.t[-1] < 11
+    assert not sol.success and sol.status == -1
+    assert "grew without bound" in sol.message and "stability limit" in sol.message
+    assert np.abs(sol.y).max() <= 1e100 and np.all(np.isfinite(sol.y))
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_violent_growth_gives_the_stability_message_not_a_warning(method):
+    # a growth factor of ~1e80 per step: no step may overflow unnoticed
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sol = solve_ivp(lambda t, y: -1e20 * y, (0, 10), [1.0], method=method, dt=1.0)
+    assert not sol.success and "stability limit" in sol.message
+
+
+def test_nan_state_still_reported_as_non_finite():
+    with np.errstate(invalid="ignore"):
+        sol = solve_ivp(lambda t, y: np.sqrt(y - 1.0), (0, 1), [0.5], method=ODE4, dt=0.1)
+    assert not sol.success and "non-finite" in sol.message
+
+
+@pytest.mark.parametrize("method", ALL)
+@pytest.mark.parametrize("rhs, n_values", [
+    (lambda t, y: np.array([1.0]), 1),                     # 1 value for 2 states
+    (lambda t, y: [1.0, 2.0, 3.0], 3),                     # 3 values for 2 states
+    (lambda t, y: 0.5, 1),                                 # a scalar for 2 states
+])
+def test_rhs_with_the_wrong_number_of_values(method, rhs, n_values):
+    with pytest.raises(ValueError, match=f"returned {n_values} value.s. for a state of 2"):
+        solve_ivp(rhs, (0, 1), [1.0, 2.0], method=method, dt=0.1)
+
+
+def test_rhs_returning_a_column_is_rejected_with_its_shape():
+    with pytest.raises(ValueError, match=r"shape \(2, 1\) for a state of 2"):
+        solve_ivp(lambda t, y: np.zeros((2, 1)), (0, 1), [1.0, 2.0], method=ODE4, dt=0.1)
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_rhs_returning_none(method):
+    def forgot_return(t, y):
+        np.array([y[1], -y[0]])
+    with pytest.raises(TypeError, match="returned None at t = 0.*return. missing"):
+        solve_ivp(forgot_return, (0, 1), [1.0, 2.0], method=method, dt=0.1)
+
+
+@pytest.mark.parametrize("array", [True, False])
+@pytest.mark.parametrize("method", ALL)
+def test_rhs_returning_none_or_a_wrong_count_later(method, array):
+    """The fast path calls fun unchecked; a bad value later still gets the clear error."""
+    def none_later(t, y):
+        if t >= 0.5:
+            return None
+        return np.array([y[1], -y[0]]) if array else [y[1], -y[0]]
+
+    def three_later(t, y):
+        return np.array([y[1], -y[0]] + ([0.0] if t >= 0.5 else []))
+    with pytest.raises(TypeError, match="returned None at t = 0.5"):
+        solve_ivp(none_later, (0, 1), [1.0, 2.0], method=method, dt=0.1)
+    with pytest.raises(ValueError, match="returned 3 value.s. for a state of 2"):
+        solve_ivp(three_later, (0, 1), [1.0, 2.0], method=method, dt=0.1)
+
+
+def test_rhs_returning_text():
+    with pytest.raises(TypeError, match="not numbers"):
+        solve_ivp(lambda t, y: ["a", "b"], (0, 1), [1.0, 2.0], method=ODE4, dt=0.1)
+
+
+def test_a_scalar_derivative_for_one_state_is_fine():
+    sol = solve_ivp(lambda t, y: -y[0], (0, 1), [1.0], method=ODE4, dt=0.01)
+    assert sol.success and abs(sol.y[0, -1] - math.exp(-1.0)) < 1e-9
+
+
+@pytest.mark.parametrize("t_span", [(0.0, float("nan")), (float("nan"), 1.0),
+                                    (0.0, float("inf")), (float("-inf"), 0.0)])
+def test_t_span_must_be_finite(t_span):
+    with pytest.raises(ValueError, match="t_span must be two finite times"):
+        solve_ivp(lambda t, y: -y, t_span, [1.0], method=ODE4, dt=0.1)
+
+
+def test_y0_must_be_finite():
+    with pytest.raises(ValueError, match="initial state y0 must be finite"):
+        solve_ivp(lambda t, y: -y, (0, 1), [1.0, float("nan")], method=ODE4, dt=0.1)

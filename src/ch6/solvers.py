@@ -50,9 +50,16 @@ grid points is not resolved (the step that straddles it has a local error of ord
 
 Failure
 -------
-If the state becomes NaN or infinite (usually because ``dt`` exceeds the stability
-limit of the method for the system), the run stops with ``sol.success == False`` and a
-message that gives the time, the step number and that hint.
+If the state grows without bound (a component beyond ``1e100`` in magnitude, far beyond
+any physical state and far below float overflow, so no overflow warnings are raised) or
+becomes NaN, usually because ``dt`` exceeds the stability limit of the method for the
+system, the run stops with ``sol.success == False`` and a message that gives the time,
+the step number and that hint.
+
+Bad input raises before anything runs: ``dt`` missing or not a finite positive number,
+a ``t_span`` or ``y0`` that is not finite (``ValueError``), a right-hand side that returns
+``None`` or something that is not numbers (``TypeError``), or the wrong number of
+derivatives for the state (``ValueError``).
 """
 
 from __future__ import annotations
@@ -78,6 +85,46 @@ __all__ = [
 
 #: Adaptive-only options of solve_ivp that the fixed-step solvers accept and ignore.
 _IGNORED_OPTIONS = frozenset({"rtol", "atol", "max_step", "first_step", "jac", "jac_sparsity", "lband", "uband", "min_step"})
+
+
+#: A state component beyond this magnitude means the run grows without bound. Its square
+#: (1e200) is far from float overflow (1.8e308), so the check ``y.dot(y) <= _BOUND_SQ``
+#: itself cannot overflow unless one step multiplies the state by more than 1e54.
+_BOUND = 1e100
+_BOUND_SQ = _BOUND * _BOUND
+
+
+def _describe(value: Any) -> str:
+    if value is None:
+        return "None"
+    shape = getattr(value, "shape", None)
+    if shape is not None:
+        return f"an array of shape {tuple(shape)}"
+    try:
+        return f"{len(value)} value(s)"
+    except TypeError:
+        return f"a {type(value).__name__}"
+
+
+def _check_rhs_value(raw: Any, n: int, t: float, dtype: Any) -> np.ndarray:
+    """What a right-hand side returned, as a float array of shape (n,), or a clear error."""
+    if raw is None:
+        raise TypeError(f"the right-hand side fun(t, y) returned None at t = {float(t):g}: "
+                        f"it must return the {n} derivative(s) of the state, e.g. "
+                        f"`return np.array([...])` (is a `return` missing?)")
+    try:
+        arr = np.asarray(raw, dtype=dtype)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"the right-hand side fun(t, y) returned {_describe(raw)} at "
+                        f"t = {float(t):g}, not numbers ({exc}); return a sequence of "
+                        f"{n} float derivative(s), one per state") from None
+    if arr.shape != (n,) and not (n == 1 and arr.shape == ()):
+        count = arr.size if arr.ndim <= 1 else None
+        what = f"{count} value(s)" if count is not None else f"an array of shape {arr.shape}"
+        raise ValueError(f"the right-hand side fun(t, y) returned {what} for a state of "
+                         f"{n}: it must return one derivative per state, in the order of "
+                         f"y0 (a flat sequence of length {n})")
+    return arr
 
 
 class LeftLimit(float):
@@ -279,6 +326,17 @@ class FixedStepSolver(OdeSolver):
         if not math.isfinite(dt) or dt <= 0.0:
             raise ValueError(f"dt must be a finite positive step, got dt={dt!r}; "
                              f"choose e.g. dt=1e-3 (a fraction of the fastest time constant)")
+        for name, value in (("t0", t0), ("t_end", t_bound)):
+            try:
+                ok = math.isfinite(float(value))
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                raise ValueError(f"t_span must be two finite times (t0, t_end), got "
+                                 f"{name} = {value!r}")
+        y0_arr = np.asarray(y0)
+        if y0_arr.dtype.kind in "biuf" and not np.isfinite(y0_arr).all():
+            raise ValueError(f"the initial state y0 must be finite, got {y0!r}")
         super().__init__(fun, t0, y0, t_bound, vectorized)
         self.dt = dt
         span = abs(t_bound - t0)
@@ -296,17 +354,38 @@ class FixedStepSolver(OdeSolver):
         self.direction = float(self.direction)  # a Python float is cheaper in the step loop
         if vectorized:
             self._single = self.fun_single
-            self.f = self._single(self.t, self.y)
+            self.f = _check_rhs_value(self._single(self.t, self.y), self.n, self.t, self.y.dtype)
         else:
             # scipy wraps fun in np.asarray(...) on every call. If fun already returns a
-            # float array of the state's shape, call it directly (saves ~1 us per call).
+            # float array of the state's shape, call it directly (saves ~1 us per call);
+            # otherwise every value it returns is checked (None, wrong count).
             raw = fun(self.t, self.y)
-            self.f = np.asarray(raw, dtype=self.y.dtype)
+            self.f = _check_rhs_value(raw, self.n, self.t, self.y.dtype)
             fast = type(raw) is np.ndarray and raw.dtype == self.y.dtype and raw.shape == self.y.shape
-            self._single = fun if fast else self._fun
+            self._single = fun if fast else self._checked(fun)
         self.nfev = 1
         self.y_old = None
         self.f_old = None
+
+    def _checked(self, fun: Callable) -> Callable:
+        n, dtype = self.n, self.y.dtype
+
+        def checked(t, y):
+            return _check_rhs_value(fun(t, y), n, t, dtype)
+        checked._ch6_checked = True
+        return checked
+
+    def _diagnose(self) -> None:
+        """A step raised TypeError/ValueError: if the RHS returned nonsense, say so.
+
+        The fast path calls ``fun`` unchecked; re-run the step with every value checked,
+        which raises the clear error at the call that returned None or a wrong count.
+        """
+        if self._single is self.fun_single or getattr(self._single, "_ch6_checked", False):
+            return  # values are already checked (or vectorized): the error is the model's
+        _check_rhs_value(self.f, self.n, self.t, self.y.dtype)  # the slope kept from last step
+        self._single = self._checked(self._single)
+        self._step_impl()
 
     def step(self) -> str | None:
         """Take one fixed step (a leaner twin of :meth:`OdeSolver.step`)."""
@@ -318,7 +397,14 @@ class FixedStepSolver(OdeSolver):
             self.t = self.t_bound
             self.status = "finished"
             return None
-        success, message = self._step_impl()
+        try:
+            success, message = self._step_impl()
+        except (TypeError, ValueError):
+            self._diagnose()   # raises a clear error if the RHS returned nonsense
+            raise
+        except (RuntimeWarning, FloatingPointError) as exc:  # numpy warnings as errors
+            success, message = self._fail(self._next_time())
+            message = f"{message} (numpy: {exc})"
         if not success:
             self.status = "failed"
             return message
@@ -331,12 +417,25 @@ class FixedStepSolver(OdeSolver):
         k = self._k + 1
         return self.t_bound if k >= self.n_steps else self._grid(k)
 
-    def _fail(self, t_new: float) -> tuple[bool, str]:
+    def _fail(self, t_new: float, y_new: np.ndarray | None = None) -> tuple[bool, str]:
+        if y_new is not None and np.isfinite(y_new).all():
+            what = (f"grew without bound (a state component beyond {_BOUND:.0e} in "
+                    f"magnitude)")
+        else:
+            what = "became non-finite (NaN or inf)"
         return False, (
-            f"{self.name}: the state became non-finite (NaN or inf) in step {self._k + 1} "
+            f"{self.name}: the state {what} in step {self._k + 1} "
             f"ending at t = {t_new:.6g} with dt = {self.dt:g}. The step may exceed the "
             f"stability limit of {self.name} for this system: try a smaller dt, or check "
             f"the model for a division by zero or a root of a negative number.")
+
+    @staticmethod
+    def _bounded(y_new: np.ndarray) -> bool:
+        """True if every component is finite and within ``_BOUND`` (cheap: one dot)."""
+        try:
+            return y_new.dot(y_new) <= _BOUND_SQ   # False for NaN and inf as well
+        except (RuntimeWarning, FloatingPointError):  # overflow with warnings as errors
+            return False
 
     def _step_impl(self) -> tuple[bool, str | None]:
         t = self.t
@@ -350,8 +449,8 @@ class FixedStepSolver(OdeSolver):
             ti = LeftLimit(t_new) if ci == 1.0 else t + ci * h
             K.append(f(ti, y + h * np.dot(self.A[i, :i], K)))
         y_new = y + h * np.dot(self.B, K)
-        if not np.isfinite(y_new).all():
-            return self._fail(t_new)
+        if not self._bounded(y_new):
+            return self._fail(t_new, y_new)
         f_new = f(t_new, y_new)
         self.nfev += self.n_stages
         self._K = K
@@ -386,8 +485,8 @@ class ODE1(FixedStepSolver):
         t = self.t
         t_new = self._next_time()
         y_new = self.y + (t_new - t) * self.f
-        if not np.isfinite(y_new).all():
-            return self._fail(t_new)
+        if not self._bounded(y_new):
+            return self._fail(t_new, y_new)
         self.y_old, self.f_old = self.y, self.f
         self.t, self.y = t_new, y_new
         self.f = self._single(t_new, y_new)
@@ -466,8 +565,12 @@ class ODE4(FixedStepSolver):
         k3 = f(tm, y + hh * k2)
         k4 = f(LeftLimit(t_new), y + h * k3)
         y_new = y + (h / 6.0) * (k1 + k4 + 2.0 * (k2 + k3))
-        if not math.isfinite(y_new.dot(y_new)) and not np.isfinite(y_new).all():
-            return self._fail(t_new)
+        try:
+            bounded = y_new.dot(y_new) <= _BOUND_SQ  # False for NaN/inf; cannot overflow
+        except (RuntimeWarning, FloatingPointError):  # unless a step grows it by > 1e54
+            bounded = False
+        if not bounded:
+            return self._fail(t_new, y_new)
         self.y_old = y
         self.f_old = k1
         self.t = t_new
