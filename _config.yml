@@ -4,7 +4,7 @@ author: "The ch6 contributors"
 copyright: "2026"
 logo: ""
 only_build_toc_files: true
-exclude_patterns: [".venv/*", "_build/*", "src/*", "tests/*", "benchmarks/*", "tools/*", "requirements/*", "README.md", "**/.ipynb_checkpoints/*"]
+exclude_patterns: [".venv/*", "_build/*", "src/*", "tests/*", "benchmarks/*", "tools/*", "requirements/*", "README.md", "**/.ipynb_checkpoints/*", "book/_ext/*"]
 
 execute:
   # Notebooks are stored executed; nbval (make test) guarantees the stored outputs
@@ -23,6 +23,16 @@ html:
   use_issues_button: false
   use_repository_button: false
   home_page_in_navbar: true
+
+# Nothing in the book runs code in the browser: no launch buttons, no Thebe (the local
+# extension ch6_book also takes sphinx-thebe's script out of every page).
+launch_buttons:
+  notebook_interface: ""
+  binderhub_url: ""
+  jupyterhub_url: ""
+  thebe: false
+  colab_url: ""
+  deepnote_url: ""
 
 sphinx:
   config:
@@ -43,6 +53,10 @@ sphinx:
       - ["py:func", "(scipy|numpy|sympy)\\..*"]
       - ["py:meth", "(scipy|numpy|sympy|OdeSolver)\\..*"]
       - ["py:obj", ".*"]
+  # book/_ext/ch6_book.py: per-problem numbering of figures and equations ("Fig. 6.14.2"),
+  # the generated pages (status, claims index, Simulink and MATLAB index), no Thebe.
+  local_extensions:
+    ch6_book: book/_ext
   extra_extensions:
     - sphinx-mathjax-offline   # MathJax shipped with the book: nothing loads from the network
     - sphinx.ext.autodoc

@@ -17,4 +17,6 @@ parts:
     chapters:
       - file: book/notes
       - file: book/reference
-      - file: book/status
+      - file: book/generated/claims
+      - file: book/generated/blocks
+      - file: book/generated/status

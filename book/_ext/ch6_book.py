@@ -1,0 +1,95 @@
+"""The book's local Sphinx extension (enabled in ``_config.yml`` under ``local_extensions``).
+
+It does three things:
+
+1. **Generated pages.** At the start of every build it writes the status page, the claims
+   index and the Simulink and MATLAB index into ``book/generated/`` from the stored
+   notebooks (module ``ch6_pages``). If a stored claim failed, or a problem notebook has
+   no claims record, the build stops with that message.
+2. **Per-problem numbering.** Sphinx numbers figures, tables and (with ``math_numfig``)
+   display equations through the whole book. After it has done so, each problem page
+   ``book/problems/p6_14_<slug>`` is renumbered from 1 with its problem's prefix:
+   "Fig. 6.14.2", equation "(6.14.1)". Every other page numbers from 1 within itself.
+   ``{numref}`` and ``{eq}`` references read the same numbers, so they follow.
+3. **No Thebe.** Nothing in the book runs code in the browser, so sphinx-thebe's script
+   (which declares ``THEBE_JS_URL`` and would load Thebe from the network) is taken out.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+from typing import Any
+
+from sphinx.application import Sphinx
+from sphinx.environment import BuildEnvironment
+from sphinx.errors import ExtensionError
+from sphinx.util import logging
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import ch6_pages  # noqa: E402
+
+logger = logging.getLogger(__name__)
+
+_PROBLEM_DOC = re.compile(r"(?:^|/)p(\d+)_(\d+)_[^/]*$")
+
+
+def number_prefix(docname: str) -> tuple[int, ...]:
+    """The number prefix of a page: ``(6, 14)`` for ``book/problems/p6_14_...``, else ``()``."""
+    m = _PROBLEM_DOC.search(docname)
+    return (int(m[1]), int(m[2])) if m else ()
+
+
+def renumber(toc_fignumbers: dict[str, dict[str, dict[str, tuple[int, ...]]]]) -> list[str]:
+    """Renumber every page's figures, tables, listings and equations from 1, in place.
+
+    Within each page and each kind (``figure``, ``table``, ``code-block``,
+    ``displaymath``) the order Sphinx gave is kept. Returns the pages whose numbers
+    changed.
+    """
+    changed = []
+    for docname, kinds in toc_fignumbers.items():
+        prefix = number_prefix(docname)
+        before = {k: dict(v) for k, v in kinds.items()}
+        for kind, numbers in kinds.items():
+            ordered = sorted(numbers, key=lambda ident: numbers[ident])
+            for k, ident in enumerate(ordered, start=1):
+                numbers[ident] = (*prefix, k)
+        if kinds != before:
+            changed.append(docname)
+    return changed
+
+
+def _renumber_env(app: Sphinx, env: BuildEnvironment) -> list[str]:
+    return renumber(env.toc_fignumbers)
+
+
+def _generate_pages(app: Sphinx, config: Any) -> None:
+    try:
+        changed = ch6_pages.write_pages(Path(app.srcdir))
+    except ch6_pages.GenerationError as exc:
+        raise ExtensionError(f"ch6_book: {exc}") from exc
+    for path in changed:
+        logger.info("[ch6_book] generated %s", Path(path).relative_to(app.srcdir))
+
+
+def _drop_thebe(app: Sphinx) -> None:
+    """Disconnect sphinx-thebe (loaded by jupyter-book whether used or not)."""
+    for listeners in list(app.events.listeners.values()):
+        for listener in list(listeners):
+            if getattr(listener.handler, "__module__", "").startswith("sphinx_thebe"):
+                app.disconnect(listener.id)
+    app.registry.css_files[:] = [(f, a) for f, a in app.registry.css_files
+                                 if "thebe" not in str(f)]
+    app.registry.js_files[:] = [(f, a) for f, a in app.registry.js_files
+                                if "thebe" not in str(f) and "THEBE" not in str(a.get("body", ""))]
+
+
+def setup(app: Sphinx) -> dict[str, Any]:
+    # Before sphinx_external_toc reads _toc.yml (priority 900), so the pages exist.
+    app.connect("config-inited", _generate_pages, priority=100)
+    # After the TocTreeCollector (priority 500) has assigned the book-wide numbers.
+    app.connect("env-get-updated", _renumber_env, priority=900)
+    _drop_thebe(app)
+    return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}

@@ -1,0 +1,601 @@
+"""The book's generated pages: status, claims index, and the Simulink and MATLAB index.
+
+They are computed at every book build from the *stored* problem notebooks
+(``book/problems/p6_NN_<slug>.ipynb``) and written to ``book/generated/`` (not under
+version control), before Sphinx reads any source:
+
+* ``claims.md``: every claim of every problem, read from the output metadata key
+  ``ch6.claims`` that a displayed :class:`ch6.claims.Claims` table stores. A stored claim
+  that failed, a problem notebook without a claims record, or a malformed record stops
+  the build with :class:`GenerationError`.
+* ``blocks.md``: every Simulink block type of the problems' diagrams (output metadata key
+  ``ch6.diagram``, stored by ``display(diagram)``) and every MATLAB command of their
+  fenced ``matlab`` code blocks, each with its Python twin (the tables
+  :data:`SIMULINK_BLOCKS` and :data:`MATLAB_COMMANDS` below) and the problems that use
+  it. A block type or a MATLAB name missing from those tables stops the build too, so
+  the index never silently leaves something out.
+* ``status.md``: per problem, the execution time of the notebook measured by the test
+  run or ``make execute`` (``_build/timings.json``), the claims that hold out of those
+  stated, and the package versions of the environment that built the book.
+
+Run it by hand with ``python book/_ext/ch6_pages.py`` (from the repository root); the
+book's Sphinx extension ``ch6_book`` calls :func:`write_pages` at the start of a build.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import re
+import sys
+from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any, Iterable, Iterator
+
+__all__ = [
+    "GenerationError", "Problem", "read_problem", "read_problems", "toc_problems", "read_timings",
+    "claims_page", "blocks_page", "status_page", "write_pages", "matlab_names",
+    "SIMULINK_BLOCKS", "MATLAB_COMMANDS", "GENERATED", "PAGES",
+]
+
+CLAIMS_KEY = "ch6.claims"
+DIAGRAM_KEY = "ch6.diagram"
+PROBLEMS = Path("book/problems")
+GENERATED = Path("book/generated")
+TIMINGS = Path("_build/timings.json")
+#: The generated pages (file names in ``book/generated``), as listed in ``_toc.yml``.
+PAGES = ("status.md", "claims.md", "blocks.md")
+_PROBLEM_FILE = re.compile(r"^p(\d+)_(\d+)_\w+\.ipynb$")
+_LINK = "../problems/"  # from book/generated/ to book/problems/
+
+
+class GenerationError(RuntimeError):
+    """A generated page cannot be made truthfully (a failed claim, a missing record, ...)."""
+
+
+# --------------------------------------------------------------------------- twins
+# Simulink block type (as in ch6.diagram) -> its Python twin, in MyST markdown.
+SIMULINK_BLOCKS: dict[str, str] = {
+    "Integrator": "a state of the right-hand side `f(t, x)`, integrated by `solve_ivp`; "
+                  "its initial condition is an entry of `x0`",
+    "Gain": "a product `k * u`",
+    "Sum": "`u1 + u2 - u3` (the signs of the block)",
+    "Product": "`u1 * u2` (`u1 / u2` for a `/` input)",
+    "Fcn": "a Python expression in `u`: `^` is `**`, `sin` is `np.sin`",
+    "Math Function": "{py:func}`ch6.blocks.math_function`",
+    "Saturation": "{py:func}`ch6.blocks.saturation`",
+    "Dead Zone": "{py:func}`ch6.blocks.dead_zone`",
+    "Sign": "{py:func}`ch6.blocks.sign`",
+    "Abs": "{py:func}`ch6.blocks.abs_block`",
+    "Coulomb & Viscous Friction": "{py:func}`ch6.blocks.coulomb_viscous_friction`",
+    "Constant": "a number",
+    "Clock": "{py:func}`ch6.blocks.clock` (the time `t`)",
+    "Step": "{py:func}`ch6.blocks.step`",
+    "Pulse Generator": "{py:func}`ch6.blocks.pulse_generator` "
+                       "(one pulse: {py:func}`ch6.blocks.pulse`)",
+    "Sine Wave": "{py:func}`ch6.blocks.sine_wave`",
+    "Ramp": "{py:func}`ch6.blocks.ramp`",
+    "Derivative": "the time derivative of the source signal, written out exactly",
+    "Transfer Fcn": "{py:meth}`ch6.lti.StateSpace.from_tf` then `.rhs(u)`",
+    "State-Space": "{py:class}`ch6.lti.StateSpace` `(A, B, C, D).rhs(u)`",
+    "Manual Switch": "a Python `if` (or a parameter) choosing one of the two inputs",
+    "Mux": "a list of signals `[u1, u2]`",
+    "Demux": "indexing: `u[0]`, `u[1]`",
+    "Scope": "{py:func}`ch6.plotting.scope` (or a matplotlib plot of `sol.t`, `sol.y`)",
+    "To Workspace": "the arrays `sol.t` and `sol.y` that `solve_ivp` returns",
+    "Subsystem": "a Python function of the subsystem's inputs",
+    "Inport": "an argument of that function",
+    "Outport": "a return value of that function",
+}
+
+# MATLAB command -> its Python twin, in MyST markdown.
+MATLAB_COMMANDS: dict[str, str] = {
+    "tf": "{py:meth}`ch6.lti.StateSpace.from_tf` `(num, den)`",
+    "ss": "{py:class}`ch6.lti.StateSpace` `(A, B, C, D)`",
+    "lsim": "{py:func}`ch6.lti.lsim` `(sys, u, t, x0, hold=...)`, the hold stated",
+    "sim": "`solve_ivp(f, (0, t_stop), x0, method=ODE4, dt=dt)` "
+           "with {py:class}`ch6.solvers.ODE4`",
+    "ode45": "`solve_ivp(f, t_span, x0, method=\"RK45\")`",
+    "step": "`scipy.signal.step`",
+    "impulse": "`scipy.signal.impulse`",
+    "bode": "`scipy.signal.bode`",
+    "eig": "`np.linalg.eigvals`",
+    "roots": "`np.roots`",
+    "zeros": "`np.zeros(n)`, `np.zeros_like(t)`",
+    "ones": "`np.ones(n)`, `np.ones_like(t)`",
+    "size": "`np.shape(t)`",
+    "length": "`len(t)`",
+    "numel": "`np.size(t)`",
+    "linspace": "`np.linspace`",
+    "max": "`np.max`",
+    "min": "`np.min`",
+    "abs": "`np.abs`",
+    "sqrt": "`np.sqrt`",
+    "exp": "`np.exp`",
+    "log": "`np.log`",
+    "sin": "`np.sin`",
+    "cos": "`np.cos`",
+    "tan": "`np.tan`",
+    "atan": "`np.arctan`",
+    "atan2": "`np.arctan2`",
+    "tanh": "`np.tanh`",
+    "sign": "`np.sign` ({py:func}`ch6.blocks.sign`)",
+    "sum": "`np.sum`",
+    "cumsum": "`np.cumsum`",
+    "diff": "`np.diff`",
+    "mean": "`np.mean`",
+    "find": "`np.flatnonzero`",
+    "interp1": "`np.interp`",
+    "round": "`np.round`",
+    "floor": "`np.floor`",
+    "ceil": "`np.ceil`",
+    "disp": "`print`",
+    "fprintf": "`print(f\"...\")`",
+    "plot": "`ax.plot(t, y)` (matplotlib; {py:func}`ch6.plotting.scope`)",
+    "figure": "`fig, ax = plt.subplots()`",
+    "subplot": "`fig, axes = plt.subplots(rows, 1)`",
+    "hold": "nothing: matplotlib keeps drawing on the same axes",
+    "grid": "`ax.grid(True)`",
+    "xlabel": "`ax.set_xlabel(...)`",
+    "ylabel": "`ax.set_ylabel(...)`",
+    "title": "`ax.set_title(...)` (the book puts titles in captions)",
+    "legend": "`ax.legend()`",
+    "axis": "`ax.set_xlim(...)`, `ax.set_ylim(...)`",
+    "clear": "nothing: a Python name is simply bound again",
+    "close": "`plt.close(fig)`",
+}
+
+_MATLAB_KEYWORDS = {"for", "end", "if", "elseif", "else", "while", "switch", "case",
+                    "otherwise", "function", "return", "break", "continue", "global"}
+_MATLAB_CONSTANTS = {"pi", "eps", "Inf", "inf", "NaN", "nan", "true", "false"}
+
+
+# --------------------------------------------------------------------------- reading
+@dataclass
+class Problem:
+    """What the generated pages need from one stored problem notebook."""
+
+    path: Path
+    number: str                      # "6.14"
+    key: tuple[int, int]             # (6, 14), for sorting
+    title: str                       # the system, from the notebook's "# Problem 6.N: ..."
+    claims: list[dict] = field(default_factory=list)
+    has_claims_record: bool = False
+    diagrams: list[dict] = field(default_factory=list)
+    matlab: list[str] = field(default_factory=list)  # fenced matlab code blocks
+
+    @property
+    def link(self) -> str:
+        """A MyST link to the problem page, from a page in ``book/generated``."""
+        return f"[{self.number}]({_LINK}{self.path.name})"
+
+    @property
+    def block_types(self) -> set[str]:
+        return {b["type"] for d in self.diagrams for b in _walk_blocks(d, self.path)}
+
+    @property
+    def matlab_commands(self) -> set[str]:
+        return matlab_names("\n".join(self.matlab), where=self.path.name)
+
+
+def _source(cell: dict) -> str:
+    src = cell.get("source", "")
+    return src if isinstance(src, str) else "".join(src)
+
+
+_FENCE = re.compile(r"^(?P<ind> {0,3})(?P<fence>`{3,}|~{3,})\s*(?P<info>[^\n]*)\n"
+                    r"(?P<body>.*?)^(?P=ind)(?P=fence)[`~]*[ \t]*$", re.M | re.S)
+
+
+def _matlab_blocks(markdown: str) -> list[str]:
+    out = []
+    for m in _FENCE.finditer(markdown):
+        info = m["info"].strip().lower()
+        if info == "matlab" or re.fullmatch(r"\{code(-block)?\}\s+matlab", info):
+            out.append(m["body"])
+    return out
+
+
+def read_problem(path: Path) -> Problem:
+    """Read the claims, diagrams and MATLAB code of one stored problem notebook."""
+    m = _PROBLEM_FILE.match(path.name)
+    if not m:
+        raise GenerationError(f"{path}: not a problem notebook name (p6_NN_<slug>.ipynb)")
+    key = (int(m[1]), int(m[2]))
+    number = f"{key[0]}.{key[1]}"
+    try:
+        nb = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise GenerationError(f"{path}: cannot read the notebook: {exc}") from exc
+    cells = nb.get("cells", [])
+    title = ""
+    for cell in cells:
+        if cell.get("cell_type") == "markdown":
+            first = _source(cell).strip().splitlines()[:1]
+            if first and first[0].startswith("# "):
+                title = first[0][2:].strip()
+                break
+    prefix = f"Problem {number}:"
+    if not title.startswith(prefix):
+        raise GenerationError(f"{path}: the first heading must read '# {prefix} <the system>', "
+                              f"found {title!r}")
+    prob = Problem(path, number, key, title[len(prefix):].strip())
+    for cell in cells:
+        if cell.get("cell_type") == "markdown":
+            prob.matlab.extend(_matlab_blocks(_source(cell)))
+            continue
+        for out in cell.get("outputs", []):
+            meta = out.get("metadata", {})
+            if CLAIMS_KEY in meta:
+                prob.has_claims_record = True
+                records = meta[CLAIMS_KEY].get("claims") if isinstance(meta[CLAIMS_KEY], dict) else None
+                if not isinstance(records, list):
+                    raise GenerationError(f"{path}: output metadata {CLAIMS_KEY!r} has no list 'claims'")
+                prob.claims.extend(_check_claim(r, path, number) for r in records)
+            if DIAGRAM_KEY in meta:
+                if not isinstance(meta[DIAGRAM_KEY], dict):
+                    raise GenerationError(f"{path}: output metadata {DIAGRAM_KEY!r} is not a dict")
+                prob.diagrams.append(meta[DIAGRAM_KEY])
+    return prob
+
+
+_CLAIM_FIELDS = {"claim": str, "stated": str, "computed": str, "tolerance": str, "passed": bool,
+                 "problem": str}
+
+
+def _check_claim(record: Any, path: Path, number: str) -> dict:
+    if not isinstance(record, dict):
+        raise GenerationError(f"{path}: a claims record is not a dict: {record!r}")
+    for name, typ in _CLAIM_FIELDS.items():
+        if not isinstance(record.get(name), typ):
+            raise GenerationError(f"{path}: claim {record.get('claim')!r} has no {typ.__name__} "
+                                  f"field {name!r}")
+    if record["problem"] != number:
+        raise GenerationError(f"{path}: claim {record['claim']!r} belongs to problem "
+                              f"{record['problem']!r}, but the notebook is problem {number}")
+    return record
+
+
+def _walk_blocks(diagram: dict, path: Path) -> Iterator[dict]:
+    """Every block of a stored diagram, including those inside subsystems."""
+    blocks = diagram.get("blocks")
+    if not isinstance(blocks, list):
+        raise GenerationError(f"{path}: a stored diagram ({DIAGRAM_KEY}) has no list 'blocks'")
+    for b in blocks:
+        if not isinstance(b, dict) or not isinstance(b.get("type"), str):
+            raise GenerationError(f"{path}: a diagram block has no 'type': {b!r}")
+        yield b
+        inner = b.get("diagram") or (b.get("params") or {}).get("diagram")
+        if isinstance(inner, dict):
+            yield from _walk_blocks(inner, path)
+    subs = diagram.get("subsystems") or []
+    for sub in subs.values() if isinstance(subs, dict) else subs:
+        if not isinstance(sub, dict):
+            raise GenerationError(f"{path}: a stored subsystem is not a dict: {sub!r}")
+        yield from _walk_blocks(sub, path)
+
+
+def toc_problems(root: Path) -> list[Path]:
+    """The problem notebooks that ``_toc.yml`` lists (the book's problems), as paths."""
+    import yaml  # PyYAML comes with jupyter-book
+
+    toc_path = Path(root) / "_toc.yml"
+    try:
+        toc = yaml.safe_load(toc_path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as exc:
+        raise GenerationError(f"{toc_path}: cannot read the table of contents: {exc}") from exc
+    files: list[str] = []
+
+    def walk(node: Any) -> None:
+        if isinstance(node, dict):
+            if isinstance(node.get("file"), str):
+                files.append(node["file"])
+            for v in node.values():
+                walk(v)
+        elif isinstance(node, list):
+            for v in node:
+                walk(v)
+
+    walk(toc)
+    out = []
+    for f in files:
+        f = f[:-len(".ipynb")] if f.endswith(".ipynb") else f
+        path = Path(root) / (f + ".ipynb")
+        if path.parent == Path(root) / PROBLEMS and _PROBLEM_FILE.match(path.name):
+            if not path.exists():
+                raise GenerationError(f"_toc.yml lists {f}, but {path} does not exist")
+            out.append(path)
+    return out
+
+
+def read_problems(problems_dir: Path, paths: Iterable[Path] | None = None) -> list[Problem]:
+    """The problem notebooks ``paths`` (default: all of ``problems_dir``), in problem order."""
+    if paths is None:
+        paths = sorted(p for p in Path(problems_dir).glob("p*_*.ipynb") if _PROBLEM_FILE.match(p.name))
+    paths = list(paths)
+    if not paths:
+        raise GenerationError(f"no problem notebooks (p6_NN_<slug>.ipynb) in {problems_dir}")
+    problems = sorted((read_problem(p) for p in paths), key=lambda p: p.key)
+    seen: dict[str, Path] = {}
+    for p in problems:
+        if p.number in seen:
+            raise GenerationError(f"problem {p.number} has two notebooks: {seen[p.number].name} "
+                                  f"and {p.path.name}")
+        seen[p.number] = p.path
+    return problems
+
+
+def read_timings(path: Path) -> dict[str, float] | None:
+    """Seconds per notebook stem from ``_build/timings.json``, or None if there is none.
+
+    Accepted forms: ``{"<path or name>": seconds}`` or ``{"<path>": {"seconds": s, ...}}``,
+    optionally inside a top-level ``"notebooks"`` key.
+    """
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except ValueError as exc:
+        raise GenerationError(f"{path}: not valid JSON ({exc}); delete it or run make test") from exc
+    if isinstance(data, dict) and isinstance(data.get("notebooks"), (dict, list)):
+        data = data["notebooks"]
+    if isinstance(data, list):  # [{"notebook": ..., "seconds": ...}, ...]
+        data = {d.get("notebook") or d.get("path"): d for d in data if isinstance(d, dict)}
+    if not isinstance(data, dict):
+        raise GenerationError(f"{path}: expected a JSON object of seconds per notebook")
+    out: dict[str, float] = {}
+    for name, val in data.items():
+        if isinstance(val, dict):
+            val = val.get("seconds", val.get("wall_seconds"))
+        if isinstance(name, str) and isinstance(val, (int, float)) and not isinstance(val, bool):
+            out[Path(name).stem] = float(val)
+    return out
+
+
+# --------------------------------------------------------------------------- MATLAB
+_STRING_OR_COMMENT = re.compile(r"""%.*$|(?<![\w)\]}.'])'(?:[^'\n]|'')*'|"(?:[^"\n]|"")*\"""", re.M)
+_IDENT = re.compile(r"[A-Za-z]\w*")
+_CALL = re.compile(r"(?<![\w.])([A-Za-z]\w*)\s*\(")  # a name in call (or index) position
+
+
+def matlab_names(code: str, where: str = "MATLAB code") -> set[str]:
+    """The MATLAB functions and commands a piece of MATLAB code calls.
+
+    A command is a name called (``name(...)``) or a statement in command syntax
+    (``grid on``). Names assigned to (``x = ...``, ``x(i) = ...``, ``[y, t] = ...``), loop
+    variables and the variables named by ``clear`` are variables (``x(i)`` indexes them);
+    keywords and constants are skipped. Every other called name must be in
+    :data:`MATLAB_COMMANDS`: an unknown one raises :class:`GenerationError`, so the index
+    cannot silently miss a command.
+    """
+    code = re.sub(r"\.\.\..*$", " ", code, flags=re.M)         # continuation
+    code = _STRING_OR_COMMENT.sub(" ", code)
+    statements = [s.strip() for line in code.splitlines() for s in re.split(r"[;,](?![^\[(]*[\])])", line)]
+    statements = [s for s in statements if s]
+    variables: set[str] = set()
+    for s in statements:
+        m = re.match(r"^\[([^\]]*)\]\s*=(?!=)", s)
+        if m:
+            variables.update(_IDENT.findall(m[1]))
+        m = re.match(r"^([A-Za-z]\w*)\s*(\([^=]*\))?\s*=(?!=)", s)
+        if m:
+            variables.add(m[1])
+        m = re.match(r"^for\s+([A-Za-z]\w*)\s*=", s)
+        if m:
+            variables.add(m[1])
+        m = re.match(r"^(clear|global)\s+(.*)$", s)
+        if m:
+            variables.update(_IDENT.findall(m[2]))
+    used: set[str] = set()
+    unknown: set[str] = set()
+    for s in statements:
+        # command syntax: "grid on", "clear t x", "hold on": only the first word is a command
+        m = re.match(r"^([A-Za-z]\w*)(\s+[A-Za-z0-9]\w*)*\s*$", s)
+        names = [m[1]] if m and m[1] not in variables else _CALL.findall(s)
+        for name in names:
+            if name in _MATLAB_KEYWORDS or name in _MATLAB_CONSTANTS or name in variables:
+                continue
+            (used if name in MATLAB_COMMANDS else unknown).add(name)
+    if unknown:
+        raise GenerationError(
+            f"{where}: MATLAB name(s) {', '.join(sorted(unknown))} are neither assigned in the "
+            "notebook's matlab code blocks nor in MATLAB_COMMANDS of book/_ext/ch6_pages.py: "
+            "add their Python twins there")
+    return used
+
+
+# --------------------------------------------------------------------------- markdown
+_MD_SPECIAL = re.compile(r"([\\`*_\[\]<>|$&#{}~^])")
+_MATH = re.compile(r"(?<![\\$])\$(?!\s)([^$\n]+?)(?<![\s\\])\$(?!\$)")
+
+
+def md_cell(text: str) -> str:
+    """Text for a Markdown table cell: Markdown is escaped, ``$...$`` stays math."""
+    out, pos = [], 0
+    for m in _MATH.finditer(text):
+        out.append(_MD_SPECIAL.sub(r"\\\1", text[pos:m.start()]))
+        out.append("$" + m[1].replace("|", r"\vert ") + "$")
+        pos = m.end()
+    out.append(_MD_SPECIAL.sub(r"\\\1", text[pos:]))
+    return "".join(out).replace("\n", " ")
+
+
+def _table(head: list[str], rows: Iterable[list[str]], align: str | None = None) -> str:
+    align = align or "l" * len(head)
+    rule = {"l": "---", "r": "---:", "c": ":---:"}
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join(rule[a] for a in align) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+_HEADER = "<!-- Generated by book/_ext/ch6_pages.py at book-build time; do not edit. -->\n\n"
+
+
+# --------------------------------------------------------------------------- pages
+def claims_page(problems: list[Problem]) -> str:
+    """The claims index. Raises :class:`GenerationError` for a failed or missing claim."""
+    missing = [p.path.name for p in problems if not p.has_claims_record]
+    empty = [p.path.name for p in problems if p.has_claims_record and not p.claims]
+    failed = [(p, c) for p in problems for c in p.claims if not c["passed"]]
+    errors = []
+    if missing:
+        errors.append("no claims table (output metadata 'ch6.claims') in: " + ", ".join(missing)
+                      + "; display the Claims table in the Checks section and re-execute")
+    if empty:
+        errors.append("a claims table with no claims in: " + ", ".join(empty))
+    if failed:
+        errors.append(f"{len(failed)} stored claim(s) FAIL:\n" + "\n".join(
+            f"  - Problem {p.number} ({p.path.name}): {c['claim']}: stated {c['stated']}, "
+            f"computed {c['computed']} ({c['tolerance'] or 'qualitative'})" for p, c in failed))
+    if errors:
+        raise GenerationError("the claims index cannot be built:\n" + "\n".join(errors))
+    n = sum(len(p.claims) for p in problems)
+    rows = [[p.link, md_cell(c["claim"]), md_cell(c["stated"]), md_cell(c["computed"]),
+             md_cell(c["tolerance"]) or "–", "pass"] for p in problems for c in p.claims]
+    return (_HEADER + "(claims-index)=\n# Claims index\n\n"
+            "Every claim the worked solutions make, beside the value the problem's notebook "
+            "computes, with the tolerance the text's rounding allows. The table is read from "
+            "the stored notebooks when the book is built; a claim that does not hold stops "
+            "the build. Qualitative claims have no tolerance: their computed column gives "
+            "the evidence.\n\n"
+            f"**{n} claims in {len(problems)} problems, all hold.**\n\n"
+            + _table(["problem", "claim", "stated", "computed", "tolerance", "result"], rows)
+            + "\n")
+
+
+def blocks_page(problems: list[Problem]) -> str:
+    """The Simulink and MATLAB index."""
+    blocks: dict[str, list[Problem]] = {}
+    commands: dict[str, list[Problem]] = {}
+    for p in problems:
+        for t in p.block_types:
+            blocks.setdefault(t, []).append(p)
+        for c in p.matlab_commands:
+            commands.setdefault(c, []).append(p)
+    unknown = sorted(set(blocks) - set(SIMULINK_BLOCKS))
+    if unknown:
+        where = {t: ", ".join(p.path.name for p in blocks[t]) for t in unknown}
+        raise GenerationError("Simulink block type(s) without a twin in SIMULINK_BLOCKS of "
+                              "book/_ext/ch6_pages.py: "
+                              + "; ".join(f"{t!r} (in {w})" for t, w in where.items()))
+    with_diagram = sum(1 for p in problems if p.diagrams)
+    with_matlab = sum(1 for p in problems if p.matlab)
+
+    def used(ps: list[Problem]) -> str:
+        return ", ".join(p.link for p in sorted(ps, key=lambda p: p.key))
+
+    order = list(SIMULINK_BLOCKS)
+    brows = [[md_cell(t), SIMULINK_BLOCKS[t], used(blocks[t])]
+             for t in sorted(blocks, key=order.index)]
+    crows = [[f"`{c}`", MATLAB_COMMANDS[c], used(commands[c])] for c in sorted(commands)]
+    text = (_HEADER + "(blocks-index)=\n# Simulink and MATLAB index\n\n"
+            "Every Simulink block and every MATLAB command that the worked solutions use, "
+            "with its Python twin in this book (the `ch6` package, numpy, scipy, "
+            "matplotlib) and the problems that use it. The lists are read from the stored "
+            "notebooks when the book is built: the blocks from each problem's block "
+            "diagram, the commands from its MATLAB code.\n\n"
+            "(blocks-index-simulink)=\n## Simulink blocks\n\n")
+    if brows:
+        text += (f"{len(brows)} block types in the diagrams of {with_diagram} "
+                 f"problem{'s' if with_diagram != 1 else ''}.\n\n"
+                 + _table(["Simulink block", "Python twin", "used in"], brows) + "\n\n")
+    else:
+        text += "No problem notebook stores a block diagram yet.\n\n"
+    text += "(blocks-index-matlab)=\n## MATLAB commands\n\n"
+    if crows:
+        text += (f"{len(crows)} commands in the MATLAB code of {with_matlab} "
+                 f"problem{'s' if with_matlab != 1 else ''}.\n\n"
+                 + _table(["MATLAB", "Python twin", "used in"], crows) + "\n")
+    else:
+        text += "No problem notebook shows MATLAB code.\n"
+    return text
+
+
+STATUS_PACKAGES = ("ch6", "numpy", "scipy", "sympy", "matplotlib", "schemdraw",
+                   "jupyter-book", "sphinx", "myst-nb", "nbval", "pytest")
+
+
+def status_page(problems: list[Problem], timings: dict[str, float] | None) -> str:
+    """The status page: time, claims per problem, and the building environment's versions."""
+    rows, total_s, measured = [], 0.0, 0
+    for p in problems:
+        sec = None if timings is None else timings.get(p.path.stem)
+        if sec is not None:
+            total_s += sec
+            measured += 1
+        passed = sum(1 for c in p.claims if c["passed"])
+        ok = "yes" if p.claims and passed == len(p.claims) else "**no**"
+        rows.append([p.link, p.title.replace("|", r"\|"), "–" if sec is None else f"{sec:.1f}",
+                     f"{passed}/{len(p.claims)}", ok])
+    n_claims = sum(len(p.claims) for p in problems)
+    n_pass = sum(1 for p in problems for c in p.claims if c["passed"])
+    rows.append(["**all**", "", f"{total_s:.1f}" if measured else "–",
+                 f"**{n_pass}/{n_claims}**", "yes" if n_pass == n_claims and n_claims else "**no**"])
+    if timings is None:
+        tnote = ("Execution times: **not measured in this build; run `make test`** (or "
+                 "`make execute`), which writes `_build/timings.json`, then build the book "
+                 "again.")
+    else:
+        tnote = (f"Execution times: seconds to run each notebook top to bottom in a fresh "
+                 f"kernel, as measured by the last test run or `make execute` of this "
+                 f"checkout ({measured} of {len(problems)} notebooks measured; – is not "
+                 f"measured).")
+    versions = [["Python", platform.python_version()]]
+    for pkg in STATUS_PACKAGES:
+        try:
+            versions.append([pkg, version(pkg)])
+        except PackageNotFoundError:
+            versions.append([pkg, "not installed"])
+    return (_HEADER + "(status-page)=\n# Status\n\n"
+            "Every problem notebook is stored executed, and the test suite re-runs each one "
+            "and compares every output with the stored one. This page is computed from the "
+            "stored notebooks when the book is built: for each problem, how long its "
+            "notebook takes to execute and how many of the worked solution's claims hold "
+            "(all of them are listed in the {ref}`claims index <claims-index>`).\n\n"
+            f"{tnote}\n\n"
+            + _table(["problem", "system", "time (s)", "claims hold", "all hold"], rows, "llrrc")
+            + "\n\n## Environment\n\n"
+            "The packages of the environment that built this copy of the book (pinned in "
+            "`requirements/constraints.txt`).\n\n"
+            + _table(["package", "version"], versions) + "\n")
+
+
+def write_pages(root: Path, out_dir: Path | None = None) -> list[Path]:
+    """Write the generated pages under ``root``; returns the files that changed.
+
+    A file whose content is unchanged is not touched, so Sphinx does not re-read it.
+    """
+    root = Path(root)
+    problems = read_problems(root / PROBLEMS, toc_problems(root))
+    timings = read_timings(root / TIMINGS)
+    pages = {"status.md": status_page(problems, timings),
+             "claims.md": claims_page(problems),
+             "blocks.md": blocks_page(problems)}
+    assert set(pages) == set(PAGES)
+    out_dir = Path(out_dir) if out_dir is not None else root / GENERATED
+    out_dir.mkdir(parents=True, exist_ok=True)
+    changed = []
+    for name, text in pages.items():
+        target = out_dir / name
+        if not target.exists() or target.read_text(encoding="utf-8") != text:
+            target.write_text(text, encoding="utf-8")
+            changed.append(target)
+    return changed
+
+
+def main(argv: list[str]) -> int:
+    root = Path(argv[0]) if argv else Path.cwd()
+    try:
+        changed = write_pages(root)
+    except GenerationError as exc:
+        print(f"ch6_pages: {exc}", file=sys.stderr)
+        return 1
+    for p in changed:
+        print(f"wrote {p}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
