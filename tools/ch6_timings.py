@@ -14,6 +14,11 @@ import os
 import tempfile
 from pathlib import Path
 
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX
+    fcntl = None
+
 ROOT = Path(__file__).resolve().parents[1]
 TIMINGS = ROOT / "_build" / "timings.json"
 
@@ -40,10 +45,13 @@ def record_timings(seconds: dict, file: Path = TIMINGS) -> None:
         return
     file = Path(file)
     file.parent.mkdir(parents=True, exist_ok=True)
-    data = read_timings(file)
-    data.update({_key(p): round(float(s), 1) for p, s in seconds.items()})
-    fd, tmp = tempfile.mkstemp(dir=file.parent, prefix=".timings-", suffix=".json")
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        json.dump(dict(sorted(data.items())), fh, indent=1)
-        fh.write("\n")
-    os.replace(tmp, file)
+    with open(file.with_name(file.name + ".lock"), "a") as lock:
+        if fcntl is not None:  # parallel test workers merge one at a time
+            fcntl.flock(lock, fcntl.LOCK_EX)
+        data = read_timings(file)
+        data.update({_key(p): round(float(s), 1) for p, s in seconds.items()})
+        fd, tmp = tempfile.mkstemp(dir=file.parent, prefix=".timings-", suffix=".json")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(dict(sorted(data.items())), fh, indent=1)
+            fh.write("\n")
+        os.replace(tmp, file)

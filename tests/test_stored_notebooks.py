@@ -1,0 +1,166 @@
+"""The stored notebooks of the book, read as JSON (nothing is executed).
+
+* Claims are gated here, not by each notebook's own ``claims.check()``: every problem
+  notebook must store a claims record (output metadata ``ch6.claims``) and every stored
+  claim must have passed (issue 6, item 2).
+* No notebook stores wall times, or stream output split into chunks (issue 6, item 3).
+* Every code line and shown printed line is at most 88 columns; no notebook stores
+  stderr, an error or a machine path (issue 7, item 6).
+
+The mutation tests build broken copies of a stored notebook and expect each check to
+fail, so the checks are known to be able to fail.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+
+import notebook_checks as nc  # noqa: E402
+
+NOTEBOOKS = nc.notebooks()
+PROBLEMS = nc.problem_notebooks()
+REFERENCE = ROOT / "book" / "problems" / "p6_03_mass_damper_pulse.ipynb"
+
+
+def _id(path: Path) -> str:
+    return path.relative_to(ROOT / "book").as_posix()
+
+
+def test_the_book_has_problem_notebooks():
+    assert len(PROBLEMS) >= 9 and REFERENCE in PROBLEMS
+
+
+@pytest.mark.parametrize("path", PROBLEMS, ids=_id)
+def test_stored_claims_hold(path):
+    problems = nc.claims_problems(path)
+    assert not problems, f"{_id(path)}:\n" + "\n".join(problems)
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_id)
+def test_lines_fit_88_columns(path):
+    problems = nc.width_problems(path)
+    assert not problems, f"{_id(path)}: {len(problems)} line(s) wider than 88:\n" + "\n".join(
+        problems[:20])
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_id)
+def test_no_stderr_errors_or_machine_paths(path):
+    problems = nc.hygiene_problems(path)
+    assert not problems, f"{_id(path)}:\n" + "\n".join(problems)
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_id)
+def test_no_timings_and_no_split_streams_are_stored(path):
+    nb = json.loads(path.read_text(encoding="utf-8"))
+    assert "execution_seconds" not in nb["metadata"].get("ch6", {}), \
+        "wall times belong in _build/timings.json, not in the notebook"
+    for i, cell in enumerate(nb["cells"]):
+        outs = cell.get("outputs", [])
+        for a, b in zip(outs, outs[1:]):
+            assert not (a["output_type"] == b["output_type"] == "stream"
+                        and a["name"] == b["name"]), \
+                f"cell {i}: consecutive {a['name']} chunks (save with make execute)"
+
+
+# --- mutation tests: the checks above can fail ---------------------------------------------
+
+@pytest.fixture
+def reference() -> dict:
+    return json.loads(REFERENCE.read_text(encoding="utf-8"))
+
+
+def _write(tmp_path: Path, nb: dict) -> Path:
+    # keep the problem number in the name: the records must belong to it
+    path = tmp_path / REFERENCE.name
+    path.write_text(json.dumps(nb, ensure_ascii=False, indent=1), encoding="utf-8")
+    return path
+
+
+def _claims_outputs(nb: dict) -> list[dict]:
+    return [o for c in nb["cells"] for o in c.get("outputs", [])
+            if nc.CLAIMS_KEY in o.get("metadata", {})]
+
+
+def test_mutation_unchanged_copy_passes(tmp_path, reference):
+    assert nc.claims_problems(_write(tmp_path, reference)) == []
+
+
+def test_mutation_a_failed_claim_is_caught(tmp_path, reference):
+    nb = copy.deepcopy(reference)
+    rec = _claims_outputs(nb)[0]["metadata"][nc.CLAIMS_KEY]["claims"][1]
+    rec["passed"] = False
+    problems = nc.claims_problems(_write(tmp_path, nb))
+    assert any("FAILED" in p and rec["claim"] in p for p in problems), problems
+
+
+def test_mutation_a_fail_shown_in_the_table_is_caught(tmp_path, reference):
+    nb = copy.deepcopy(reference)
+    out = _claims_outputs(nb)[0]
+    text = nc._text(out["data"]["text/plain"])
+    out["data"]["text/plain"] = text.replace(" pass", " FAIL", 1)
+    problems = nc.claims_problems(_write(tmp_path, nb))
+    assert any("shows a FAIL" in p for p in problems), problems
+
+
+def test_mutation_a_pass_that_does_not_hold_is_caught(tmp_path, reference):
+    nb = copy.deepcopy(reference)
+    recs = _claims_outputs(nb)[0]["metadata"][nc.CLAIMS_KEY]["claims"]
+    rec = next(r for r in recs if r["kind"] == "numeric")
+    value, _ = nc._number(rec["computed"])
+    rec["computed"] = rec["computed"].replace(rec["computed"].split()[0], f"{value + 1:.4f}", 1)
+    problems = nc.claims_problems(_write(tmp_path, nb))
+    assert any("exceeds its tolerance" in p for p in problems), problems
+
+
+def test_mutation_a_notebook_without_claims_is_caught(tmp_path, reference):
+    nb = copy.deepcopy(reference)
+    for out in _claims_outputs(nb):
+        del out["metadata"][nc.CLAIMS_KEY]
+    problems = nc.claims_problems(_write(tmp_path, nb))
+    assert any("no claims record" in p for p in problems), problems
+
+
+def test_mutation_claims_of_another_problem_are_caught(tmp_path, reference):
+    nb = copy.deepcopy(reference)
+    for rec in _claims_outputs(nb)[0]["metadata"][nc.CLAIMS_KEY]["claims"]:
+        rec["problem"] = "6.99"
+    problems = nc.claims_problems(_write(tmp_path, nb))
+    assert any("belongs to problem '6.99'" in p for p in problems), problems
+
+
+def test_mutation_wide_lines_stderr_errors_and_paths_are_caught(tmp_path, reference):
+    nb = copy.deepcopy(reference)
+    code = next(c for c in nb["cells"] if c["cell_type"] == "code")
+    code["source"] = nc._text(code["source"]) + "\nx = 1  # " + "w" * 80
+    code["outputs"] = code.get("outputs", []) + [
+        {"output_type": "stream", "name": "stdout", "text": "y" * 89 + "\n"},
+        {"output_type": "stream", "name": "stderr", "text": "UserWarning: careful\n"},
+        {"output_type": "error", "ename": "ValueError", "evalue": "bad", "traceback": []},
+        {"output_type": "stream", "name": "stdout",
+         "text": "saved to /work/main/book/problems/out.csv\n"},
+    ]
+    path = _write(tmp_path, nb)
+    width = nc.width_problems(path)
+    assert any("code line" in p and "89 columns" in p for p in width), width
+    assert any("output line 1: 89 columns" in p for p in width), width
+    hygiene = nc.hygiene_problems(path)
+    assert any("stored stderr" in p for p in hygiene), hygiene
+    assert any("stored error" in p for p in hygiene), hygiene
+    assert any("machine path" in p for p in hygiene), hygiene
+
+
+def test_plain_text_behind_html_may_be_wide(tmp_path, reference):
+    # a ch6.tables.Table shows HTML in the book; its fixed-width text is only for nbval
+    nb = copy.deepcopy(reference)
+    code = next(c for c in nb["cells"] if c["cell_type"] == "code")
+    code["outputs"] = [{"output_type": "display_data", "metadata": {},
+                        "data": {"text/plain": "z" * 120, "text/html": "<table></table>"}}]
+    assert nc.width_problems(_write(tmp_path, nb)) == []
