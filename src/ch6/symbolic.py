@@ -352,7 +352,7 @@ class Recovery:
         out = []
         for name, expr, printed in self._entries:
             exact, half = _printed_value(printed)
-            out.append(EntryCheck(name, expr, printed, sp.nsimplify(expr.subs(vals)), half,
+            out.append(EntryCheck(name, expr, printed, sp.sympify(expr.subs(vals)), half,
                                   name in self.used))
         return out
 
@@ -507,9 +507,10 @@ def recover_parameters(symbolic: Any, printed: Any, unknowns: Sequence[sp.Symbol
         raise ValueError(f"the entries determine only {len(rows)} of the {len(unknowns)} "
                          f"unknowns {unknowns}; add the matrix whose entries hold the "
                          f"others, or substitute the ones that are known")
-    sols = sp.solve(eqs, unknowns, dict=True)
+    sols = sp.solve(eqs, unknowns, dict=True, check=False, simplify=False)
     good = [s for s in sols if len(s) == len(unknowns)
-            and all(v.is_real and v > 0 for v in s.values())]
+            and all(v.is_real and v > 0 for v in s.values())
+            and all(sp.simplify(e.lhs.subs(s) - e.rhs) == 0 for e in eqs)]
     if len(good) != 1:
         raise ValueError(f"the equations {eqs} have {len(good)} positive real solutions, not one")
     solved = {s: good[0][s] for s in unknowns}
