@@ -2,6 +2,9 @@
 format: jb-book
 root: book/intro
 parts:
+  - caption: Background
+    chapters:
+      - file: book/solvers
   - caption: Problems
     chapters:
       - file: book/problems/p6_01_disk_viscous_friction
