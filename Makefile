@@ -6,19 +6,20 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: help env book test unit nbval execute bench clean lock
+.PHONY: help env book test unit nbval execute bench clean lock lab
 
 help:
 	@echo "make book     build the HTML book into _build/html (warnings are errors)"
 	@echo "make test     unit tests + nbval (strict) over every notebook + the book build"
 	@echo "make execute  re-execute the notebooks in place, each in a fresh kernel"
+	@echo "make lab      open the problem notebooks in JupyterLab (kernel: this environment)"
 	@echo "make bench    ODE4 through solve_ivp against a bare numpy RK4 loop"
 	@echo "make clean    remove _build/ and caches"
 
 $(STAMP): pyproject.toml requirements/constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt pip
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt -e ".[test,book]"
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt -e ".[test,book,lab]"
 	@touch $@
 
 env: $(STAMP)
@@ -40,6 +41,11 @@ test: $(STAMP)
 execute: $(STAMP)
 	$(BIN)/python tools/execute_notebooks.py $(NB)
 
+# JupyterLab on this machine only (127.0.0.1), in the project's environment, on the problems.
+lab: $(STAMP)
+	$(BIN)/jupyter lab --ip=127.0.0.1 --notebook-dir=. --LabApp.default_url=/lab/tree/book/problems \
+	  $(if $(filter 0,$(shell id -u)),--allow-root,)
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_ode4.py
 
@@ -52,7 +58,7 @@ clean:
 lock:
 	rm -rf .venv-lock && $(PYTHON) -m venv .venv-lock
 	.venv-lock/bin/python -m pip install --quiet --upgrade pip
-	.venv-lock/bin/python -m pip install --quiet -e ".[test,book]"
+	.venv-lock/bin/python -m pip install --quiet -e ".[test,book,lab]"
 	(echo "# Pinned environment of ch6 (pip constraints). Regenerate with: make lock"; \
 	 .venv-lock/bin/python -m pip freeze --all --exclude-editable | grep -v '^ch6') > requirements/constraints.txt
 	rm -rf .venv-lock
