@@ -1,5 +1,7 @@
 """Tests of ch6.blocks: values at and around edges, vectorisation, parameter errors."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -127,3 +129,56 @@ def test_check_on_grid():
     np.testing.assert_array_equal(B.check_on_grid([0.0314 * 3, 0.0314 * 3 + 0.00314], 1e-5), [9420, 9734])
     with pytest.raises(ValueError, match=r"switching time 0\.01495 s is not on the grid"):
         B.check_on_grid([0.01495], 1e-4)
+
+
+# --- bad input (issue 6, item 6) -------------------------------------------------------------
+
+NAN, INF = float("nan"), float("inf")
+
+
+@pytest.mark.parametrize("param", ["amplitude", "frequency", "phase", "bias"])
+@pytest.mark.parametrize("bad", [NAN, INF])
+@pytest.mark.parametrize("t", [0.5, np.array([0.0, 0.5])], ids=["scalar", "array"])
+def test_sine_wave_rejects_a_non_finite_parameter(param, bad, t):
+    with pytest.raises(ValueError, match=f"sine_wave: {param} must be finite"):
+        B.sine_wave(t, **{param: bad})
+
+
+@pytest.mark.parametrize("t", [NAN, INF, -INF, np.array([0.0, NAN]), np.array([INF, 1.0])])
+def test_sine_wave_rejects_a_non_finite_time(t):
+    with pytest.raises(ValueError, match="sine_wave: the time"):
+        B.sine_wave(t)
+
+
+def test_sine_wave_at_an_infinite_time_says_why_not_math_domain_error():
+    with pytest.raises(ValueError, match="no value at an infinite time"):
+        B.sine_wave(INF, amplitude=2.0, frequency=3.0)
+
+
+def test_sine_wave_still_fast_path_values():
+    assert B.sine_wave(0.5, 2.0, 3.0, 0.1, 1.0) == 2.0 * math.sin(1.6) + 1.0
+    np.testing.assert_array_equal(B.sine_wave(np.array([0.0, 0.5]), 2.0, 3.0),
+                                  2.0 * np.sin(np.array([0.0, 1.5])))
+
+
+@pytest.mark.parametrize("block", [B.step, B.pulse, B.pulse_generator])
+def test_source_blocks_reject_a_nan_time(block):
+    with pytest.raises(ValueError, match="NaN time"):
+        block(NAN)
+    with pytest.raises(ValueError, match="1 NaN value.s., the first at index 1"):
+        block(np.array([0.0, NAN, 1.0]))
+
+
+def test_pulse_generator_rejects_an_infinite_time():
+    with pytest.raises(ValueError, match="pulse_generator: .* infinite time"):
+        B.pulse_generator(INF)
+    with pytest.raises(ValueError, match="pulse_generator: .*1 infinite value"):
+        B.pulse_generator(np.array([0.0, -INF]))
+
+
+def test_step_and_pulse_have_limits_at_infinite_times():
+    # documented: +inf is after every edge, -inf before (no tolerance at infinity)
+    assert B.step(INF, 1.0, 2.0, 5.0) == 5.0 and B.step(-INF, 1.0, 2.0, 5.0) == 2.0
+    assert B.pulse(INF, 3.0, 0.0, 1.0) == 0.0 and B.pulse(-INF, 3.0, 0.0, 1.0) == 0.0
+    np.testing.assert_array_equal(B.step(np.array([-INF, 0.0, 1.0, INF]), 1.0),
+                                  [0.0, 0.0, 1.0, 1.0])

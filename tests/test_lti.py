@@ -1,5 +1,7 @@
 """Tests of ch6.lti: realisations, right-hand sides, and lsim against closed forms."""
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -107,3 +109,44 @@ def test_fit_sinusoid_recovers_the_frequency_response():
     assert phi == pytest.approx(-np.arctan(1.5), abs=1e-5)
     with pytest.raises(ValueError, match="same length"):
         fit_sinusoid(t, y[:-1], 3.0)
+
+
+# --- bad input (issue 6, item 6) -------------------------------------------------------------
+
+T = np.linspace(0.0, 1.0, 11)
+
+
+def test_lsim_scalar_u_is_an_error_that_says_what_to_do():
+    with pytest.raises(ValueError, match=r"u is a single number .*np\.full\(t\.size, 2\.0\)"):
+        lsim(([1.0], [1.0, 1.0]), 2.0, T)
+
+
+@pytest.mark.parametrize("u, match", [
+    (np.r_[np.ones(10), np.nan], "u holds NaN or infinite"),
+    (np.ones(5), "u has 5 samples but t has 11"),
+    (["a"] * 11, "u must be input samples"),
+])
+def test_lsim_bad_u(u, match):
+    with pytest.raises((ValueError, TypeError), match=match):
+        lsim(([1.0], [1.0, 1.0]), u, T)
+
+
+def test_lsim_bad_t_and_x0():
+    with pytest.raises(ValueError, match="t holds NaN"):
+        lsim(([1.0], [1.0, 1.0]), np.ones(3), np.array([0.0, np.nan, 1.0]))
+    with pytest.raises(ValueError, match="x0 must be finite"):
+        lsim(([1.0], [1.0, 1.0]), np.ones(11), T, x0=[np.nan])
+
+
+def test_lsim_unstable_system_is_simulated_while_finite():
+    # documented: an unstable system grows, as in MATLAB: y = e^t - 1 for a unit step
+    y, _, _ = lsim(([1.0], [1.0, -1.0]), np.ones(11), T)
+    assert abs(y[-1] - (np.e - 1.0)) < 1e-9
+
+
+def test_lsim_unstable_system_that_overflows_names_the_poles():
+    t = np.linspace(0.0, 10.0, 101)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning may escape
+        with pytest.raises(ValueError, match=r"overflowed.*unstable poles: 100\+0j"):
+            lsim(([1.0], [1.0, -100.0]), np.ones(101), t)

@@ -171,3 +171,35 @@ def test_recover_parameters_errors():
         r.entries({k: 200})
     with pytest.raises(ValueError, match="positive whole number"):
         r.rounded(0)
+
+
+# --- bad input (issue 6, item 6) -------------------------------------------------------------
+
+_t = sp.Symbol("t")
+_x = sp.Function("x")(_t)
+
+
+@pytest.mark.parametrize("bad", ["x'' = 0", 3.0, None, sp.Symbol("a") > 0],
+                         ids=["str", "float", "None", "inequality"])
+def test_state_model_rejects_a_non_equation(bad):
+    with pytest.raises(TypeError, match="equation 0 is a .*not a sympy equation.*sp.Eq"):
+        state_model([bad], [_x], _t)
+
+
+def test_state_model_rejects_an_equation_sympy_already_evaluated():
+    with pytest.raises(ValueError, match="equation 0 is True: sympy evaluated"):
+        state_model([sp.Eq(_x, _x)], [_x], _t)
+    with pytest.raises(ValueError, match="no coordinates in it"):
+        state_model([sp.Integer(3)], [_x], _t)
+
+
+def test_state_model_wants_a_list_of_equations():
+    with pytest.raises(TypeError, match=r"equations must be a list.*wrap it in \[ \]"):
+        state_model(sp.Eq(_x.diff(_t, 2), 0), [_x], _t)
+
+
+def test_state_model_accepts_expressions_and_a_matrix():
+    m = state_model([_x.diff(_t, 2) + _x], [_x], _t)
+    assert list(m.f) == [sp.Symbol("x2", real=True), -sp.Symbol("x1", real=True)]
+    m2 = state_model(sp.Matrix([_x.diff(_t, 2) + _x]), [_x], _t)
+    assert list(m2.f) == list(m.f)

@@ -17,7 +17,10 @@ Sources: :func:`step`, :func:`pulse`, :func:`pulse_generator`, :func:`sine_wave`
 :func:`sign`, :func:`abs_block`, :func:`coulomb_viscous_friction`, :func:`math_function`. Grid check: :func:`check_on_grid`.
 
 Invalid parameters (a lower limit above the upper one, a negative period, a pulse width
-outside 0-100 %) raise :class:`ValueError` saying what is wrong.
+outside 0-100 %, a NaN) raise :class:`ValueError` saying what is wrong. So does a time
+that is NaN (a source block has no value then); an infinite time is allowed where the
+block has a limit there (Step, pulse, Ramp, Clock), and is an error for the periodic
+blocks (Sine Wave, Pulse Generator).
 """
 
 from __future__ import annotations
@@ -60,9 +63,31 @@ def _after(t: Any, edge: float) -> Any:
     if isinstance(t, float) or _is_scalar(t):       # float first: the ODE hot path
         tf = float(t)
         tol = _EDGE_ULPS * _EPS * max(abs(tf), abs(edge))
+        if not tol < 1e300:                        # t is NaN or infinite
+            if tf != tf:
+                _bad_time(t)
+            return tf > 0.0                         # +inf is after any edge, -inf before
         return tf > edge + tol if isinstance(t, LeftLimit) else tf >= edge - tol
     tt = np.asarray(t, dtype=float)
-    return tt >= edge - _EDGE_ULPS * _EPS * np.maximum(np.abs(tt), abs(edge))
+    if np.isnan(tt).any():
+        _bad_time(tt)
+    scale = np.minimum(np.maximum(np.abs(tt), abs(edge)), 1e300)  # +-inf: no tolerance
+    return tt >= edge - _EDGE_ULPS * _EPS * scale
+
+
+def _bad_time(t: Any, block: str = "") -> None:
+    """Raise the error for a time that is NaN (or, for periodic blocks, infinite)."""
+    who = f"{block}: " if block else ""
+    tt = np.asarray(t, dtype=float)
+    nan = bool(np.isnan(tt).any())
+    hint = ("a source block has no value at a NaN time (it usually comes from a state "
+            "that blew up)" if nan else "this periodic block has no value at an infinite time")
+    if _is_scalar(t):
+        raise ValueError(f"{who}the time t is {float(t)!r}: {hint}; give a finite time")
+    bad = np.flatnonzero(np.isnan(tt) if nan else ~np.isfinite(tt))
+    raise ValueError(f"{who}the time array holds {bad.size} {'NaN' if nan else 'infinite'} "
+                     f"value(s), the first at index {bad[0]} ({float(tt.flat[bad[0]])!r}): "
+                     f"{hint}; give finite times")
 
 
 def _is_scalar(t: Any) -> bool:
@@ -165,6 +190,8 @@ def pulse_generator(t: Any, amplitude: float = 1.0, period: float = 1.0, pulse_w
     w = pulse_width / 100.0
     if _is_scalar(t):
         phase = (float(t) - phase_delay) / period          # in cycles
+        if not math.isfinite(phase):
+            _bad_time(t, "pulse_generator")
         tol = _EDGE_ULPS * _EPS * max(abs(phase), 1.0)
         n = round(phase)
         if abs(phase - n) <= tol:                          # at a rising edge
@@ -181,6 +208,8 @@ def pulse_generator(t: Any, amplitude: float = 1.0, period: float = 1.0, pulse_w
                 high = n >= 0 and r < w - tol
         return float(amplitude) if high else 0.0
     phase = (np.asarray(t, dtype=float) - phase_delay) / period
+    if not np.isfinite(phase).all():
+        _bad_time(t, "pulse_generator")
     tol = _EDGE_ULPS * _EPS * np.maximum(np.abs(phase), 1.0)
     nearest = np.round(phase)
     at_edge = np.abs(phase - nearest) <= tol
@@ -205,10 +234,38 @@ def sine_wave(t: Any, amplitude: float = 1.0, frequency: float = 1.0, phase: flo
         "Phase", rad.
     bias : float
         "Bias", added to the sine.
+
+    Raises
+    ------
+    ValueError
+        If a parameter or the time is NaN or infinite (the sine of an infinite time has
+        no value), naming which.
     """
     if _is_scalar(t):
-        return amplitude * math.sin(frequency * float(t) + phase) + bias
-    return amplitude * np.sin(frequency * np.asarray(t, dtype=float) + phase) + bias
+        try:
+            v = amplitude * math.sin(frequency * float(t) + phase) + bias
+        except ValueError:                                 # math.sin(inf)
+            v = math.nan
+        if v - v == 0.0:                                   # finite (cheap test)
+            return v
+        _sine_wave_error(t, amplitude, frequency, phase, bias)
+    tt = np.asarray(t, dtype=float)
+    with np.errstate(invalid="ignore", over="ignore"):
+        v = amplitude * np.sin(frequency * tt + phase) + bias
+    if np.isfinite(v).all():
+        return v
+    _sine_wave_error(tt, amplitude, frequency, phase, bias)
+
+
+def _sine_wave_error(t: Any, amplitude, frequency, phase, bias) -> None:
+    for name, value in (("amplitude", amplitude), ("frequency", frequency),
+                        ("phase", phase), ("bias", bias)):
+        if not np.all(np.isfinite(value)):
+            raise ValueError(f"sine_wave: {name} must be finite, got {value!r}")
+    if not np.all(np.isfinite(t)):
+        _bad_time(t, "sine_wave")
+    raise ValueError(f"sine_wave: the output overflowed (amplitude={amplitude!r}, "
+                     f"bias={bias!r}); use finite parameters of a sensible size")
 
 
 def ramp(t: Any, slope: float = 1.0, start_time: float = 0.0, initial_output: float = 0.0) -> Any:

@@ -159,6 +159,16 @@ def lsim(sys: Any, u: Any, t: Any, x0: Any = None, hold: str = "zoh") -> tuple[n
     t : ndarray, shape (N,)
     x : ndarray, shape (N, n)
         States at ``t``.
+
+    Raises
+    ------
+    ValueError
+        If ``u`` is a single number (give one sample per time, e.g.
+        ``np.full(t.size, value)`` for a constant), has the wrong number of samples, or
+        ``u``, ``t`` or ``x0`` hold NaN or infinite values; or if the response overflows.
+        An unstable system is simulated as it is (its response grows, as in MATLAB);
+        only when the response exceeds the floating-point range is it an error, which
+        names the unstable poles.
     """
     if hold not in ("zoh", "foh"):
         raise ValueError(f'hold must be "zoh" (zero-order hold) or "foh" (first-order hold), got {hold!r}')
@@ -175,13 +185,36 @@ def lsim(sys: Any, u: Any, t: Any, x0: Any = None, hold: str = "zoh") -> tuple[n
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or t.size < 2:
         raise ValueError("t must be a 1-D vector of at least two sample times")
+    if not np.isfinite(t).all():
+        raise ValueError("t holds NaN or infinite times; give finite, evenly spaced times")
     dts = np.diff(t)
     if np.any(dts <= 0) or not np.allclose(dts, dts[0], rtol=1e-6, atol=0):
         raise ValueError("t must be increasing and evenly spaced, as MATLAB lsim requires")
-    u = np.asarray(u, dtype=float)
+    try:
+        u = np.asarray(u, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"u must be input samples (numbers), one per time, got "
+                        f"{type(u).__name__}") from None
+    if u.ndim == 0:
+        raise ValueError(f"u is a single number ({float(u)!r}); lsim needs one input sample "
+                         f"per time, as MATLAB does: for a constant input give "
+                         f"np.full(t.size, {float(u)!r})")
     if u.shape[0] != t.size:
         raise ValueError(f"u has {u.shape[0]} samples but t has {t.size}; give one input sample per time")
-    tout, y, x = signal.lsim(model, u, t, X0=x0, interp=(hold == "foh"))
+    if not np.isfinite(u).all():
+        raise ValueError("u holds NaN or infinite samples; the input must be finite")
+    if x0 is not None and not np.isfinite(np.asarray(x0, dtype=float)).all():
+        raise ValueError(f"x0 must be finite, got {x0!r}")
+    with np.errstate(over="ignore", invalid="ignore"):
+        tout, y, x = signal.lsim(model, u, t, X0=x0, interp=(hold == "foh"))
+    if not (np.isfinite(y).all() and np.isfinite(x).all()):
+        poles = np.linalg.eigvals(np.atleast_2d(model.A)) if np.size(model.A) else np.array([])
+        unstable = poles[poles.real > 0]
+        which = (", ".join(f"{complex(p):.4g}" for p in unstable) if unstable.size
+                 else "none with a positive real part")
+        raise ValueError(f"lsim: the response overflowed (inf/NaN) before t = {t[-1]:g}: "
+                         f"the system grows without bound (unstable poles: {which}); "
+                         f"simulate a shorter time or check the model")
     x = np.asarray(x)
     if x.ndim == 1:
         x = x[:, None]

@@ -144,6 +144,34 @@ def _order(expr: Any, q: Any, t: sp.Symbol) -> int:
     return max(orders, default=0)
 
 
+def _as_list(items: Any, what: str) -> list:
+    if isinstance(items, sp.MatrixBase):
+        return list(items)
+    if isinstance(items, (sp.Basic, str)) or not hasattr(items, "__iter__"):
+        raise TypeError(f"{what} must be a list, e.g. [sp.Eq(...)], got a single "
+                        f"{type(items).__name__}: wrap it in [ ]")
+    return list(items)
+
+
+def _as_equation(e: Any, i: int) -> sp.Eq:
+    """An equation of motion: a sympy Eq, or an expression meaning ``expr = 0``."""
+    if isinstance(e, sp.Eq):
+        return e
+    if isinstance(e, (bool, sp.logic.boolalg.BooleanAtom)):
+        raise ValueError(f"equation {i} is {e}: sympy evaluated the equation itself (both "
+                         f"sides are equal, or are numbers); pass sp.Eq(lhs, rhs) with the "
+                         f"coordinates' derivatives in it")
+    if isinstance(e, sp.Expr):
+        eq = sp.Eq(e, 0)
+        if isinstance(eq, sp.Eq):
+            return eq
+        raise ValueError(f"equation {i} is {e} = 0, which sympy evaluates to {eq}: it has "
+                         f"no coordinates in it; pass sp.Eq(lhs, rhs) of the model")
+    raise TypeError(f"equation {i} is a {type(e).__name__} ({e!r:.60}), not a sympy "
+                    f"equation: build it with sp.Eq(lhs, rhs), or give an expression "
+                    f"that equals 0")
+
+
 def state_model(equations: Sequence[sp.Eq], coordinates: Sequence[Any], t: sp.Symbol,
                 inputs: Sequence[Any] = (), names: Sequence[str] | None = None) -> StateModel:
     """Turn equations of motion into a first-order state model.
@@ -175,7 +203,7 @@ def state_model(equations: Sequence[sp.Eq], coordinates: Sequence[Any], t: sp.Sy
     >>> m.f.T
     Matrix([[x2, -b*x2/J]])
     """
-    eqs = [e if isinstance(e, sp.Eq) else sp.Eq(e, 0) for e in equations]
+    eqs = [_as_equation(e, i) for i, e in enumerate(_as_list(equations, "equations"))]
     if len(eqs) != len(coordinates):
         raise ValueError(f"need one equation per coordinate: {len(eqs)} equations for {len(coordinates)} coordinates")
     orders = [max(_order(e.lhs - e.rhs, q, t) for e in eqs) for q in coordinates]
