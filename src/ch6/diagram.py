@@ -428,10 +428,12 @@ class Diagram:
     def png(self, dpi: int = 110) -> bytes:
         """The picture as PNG bytes (white background)."""
         import matplotlib.pyplot as plt
-        fig = self.draw()
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=dpi, facecolor="white", bbox_inches="tight", pad_inches=0.1,
-                    metadata={"Software": None})
+        # schemdraw places every element itself: no constrained layout (the book's style has it)
+        with plt.rc_context({"figure.constrained_layout.use": False}):
+            fig = self.draw()
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=dpi, facecolor="white", bbox_inches="tight",
+                        pad_inches=0.1, metadata={"Software": None})
         plt.close(fig)
         return buf.getvalue()
 
