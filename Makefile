@@ -2,6 +2,8 @@
 # requirements/constraints.txt), so each works on a fresh machine with only python3.
 
 PYTHON ?= python3
+# Parallel test workers (pytest-xdist); each notebook runs whole in one worker, in order.
+JOBS   ?= auto
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
@@ -11,12 +13,21 @@ STAMP  := $(VENV)/.installed
 help:
 	@echo "make book     build the HTML book into _build/html (warnings are errors)"
 	@echo "make test     unit tests + nbval (strict) over every notebook + the book build"
+	@echo "              (in parallel: JOBS=auto workers; JOBS=0 runs serially)"
 	@echo "make execute  re-execute the notebooks in place, each in a fresh kernel"
 	@echo "make lab      open the problem notebooks in JupyterLab (kernel: this environment)"
 	@echo "make bench    ODE4 through solve_ivp against a bare numpy RK4 loop"
 	@echo "make clean    remove _build/ and caches"
 
 $(STAMP): pyproject.toml requirements/constraints.txt
+	@$(PYTHON) -c 'import sys, venv, ensurepip; sys.exit(sys.version_info < (3, 11))' \
+	  >/dev/null 2>&1 || { \
+	  echo "ch6 needs Python 3.11 or newer (3.11, 3.12 and 3.13 are tested) with the venv"; \
+	  echo "module, to create .venv. PYTHON=$(PYTHON) is not that:"; \
+	  { $(PYTHON) --version || true; } 2>&1 | sed 's/^/    /'; \
+	  echo "Install one (Debian/Ubuntu: apt install python3 python3-venv) or name it:"; \
+	  echo "    make PYTHON=python3.12 test"; \
+	  exit 1; }
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt pip
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt -e ".[test,book,lab]"
@@ -32,10 +43,10 @@ unit: $(STAMP)
 	$(BIN)/python -m pytest src tests
 
 nbval: $(STAMP)
-	$(BIN)/python -m pytest book
+	$(BIN)/python -m pytest book -n $(JOBS)
 
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(JOBS)
 	$(MAKE) book
 
 execute: $(STAMP)
