@@ -184,6 +184,7 @@ def test_execute_is_byte_stable_and_nbval_catches_every_mutation(tmp_path):
     assert ref.read_bytes() == first, "re-executing an unchanged notebook changed it"
     stored = json.loads(first)
     assert "execution_seconds" not in json.dumps(stored["metadata"])
+    assert "version" not in stored["metadata"]["language_info"]  # same file on any Python
     streams = [o for o in stored["cells"][7]["outputs"] if o["output_type"] == "stream"]
     assert len(streams) == 1 and "".join(streams[0]["text"]) == "0\n1\n2\n"
 

@@ -7,7 +7,8 @@ summarises the others, is re-executed last every time.
 
 The saved notebook depends only on its code and the package, so re-executing an unchanged
 notebook leaves it byte-identical (a clean ``git status``): no per-cell timestamps, no
-machine paths, no wall time in the notebook, and consecutive stream outputs of the same
+machine paths, no wall time and no Python version in the notebook (the same file on
+every interpreter), and consecutive stream outputs of the same
 name are merged into one (as nbval compares them). The wall time of each notebook goes to
 ``_build/timings.json`` instead (see ``ch6_timings``), which the status page reads.
 """
@@ -53,8 +54,9 @@ def execute(path: Path) -> float:
     ch6.pop("execution_seconds", None)  # old notebooks stored it; timings live in _build now
     if not ch6:
         nb.metadata.pop("ch6", None)
+    # No Python version either: the same notebook saved by 3.11.2 and 3.13 is the same file.
     nb.metadata["language_info"] = {k: v for k, v in nb.metadata.get("language_info", {}).items()
-                                    if k in ("name", "version", "mimetype", "file_extension")}
+                                    if k in ("name", "mimetype", "file_extension")}
     for cell in nb.cells:
         if cell.cell_type == "code":
             cell.outputs = normalise_streams(cell.get("outputs", []))
