@@ -23,6 +23,7 @@ html:
   use_issues_button: false
   use_repository_button: false
   home_page_in_navbar: true
+  favicon: "book/_static/favicon.svg"   # without one, every page logs a 404 for /favicon.ico
 
 # Nothing in the book runs code in the browser: no launch buttons, no Thebe (the local
 # extension ch6_book also takes sphinx-thebe's script out of every page).
@@ -39,6 +40,10 @@ sphinx:
     html_show_copyright: true
     html_static_path: ["book/_static"]
     html_css_files: ["ch6.css"]
+    # The theme's light/dark mode on a first visit (without it the theme logs a console
+    # error "Got invalid theme mode" on the first page a reader opens).
+    html_context:
+      default_mode: "light"
     nb_merge_streams: true
     nb_render_markdown_format: myst   # Markdown outputs (the status tables) get MyST tables and links
     numfig: true

@@ -1,0 +1,303 @@
+"""Check the built book in headless Chromium, page by page, as a reader's browser shows it.
+
+Usage: python tools/check_site.py [--html _build/html] [--screenshots _build/screenshots]
+                                  [--require]
+
+Every HTML page of the built book is served from a local server on 127.0.0.1 and opened
+in headless Chromium (Debian's ``chromium`` package, driven by Playwright, which uses the
+system browser and downloads nothing). With all folded cells opened, each page is
+checked for:
+
+* math: every ``.math`` element typeset by MathJax, no MathJax error, no raw TeX left in
+  the text (``\\(``, ``\\[``, ``$...$``, ``\\frac`` ... outside code);
+* images: every ``<img>`` loaded (complete, with a non-zero natural width);
+* console: no console error and no uncaught exception;
+* requests: none leaves the book's own files (any other host is blocked and reported),
+  and none fails or answers with an HTTP error;
+* links: every internal link points to a built file, and its ``#anchor`` exists there;
+* nothing cut off: no code block, output or table is wider than its box (scrollWidth >
+  clientWidth), at a 1440 x 900 window (the theme's widest content: 89 columns of code).
+
+A few screenshots go to ``_build/screenshots/``. Exit status 1 if any check fails, with
+the failures listed per page. Without Chromium (or Playwright) the check is skipped with
+a loud message and exit status 0, unless ``--require`` is given or ``CI`` is set.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import http.server
+import os
+import shutil
+import sys
+import threading
+import time
+from collections import defaultdict
+from pathlib import Path
+from urllib.parse import unquote, urldefrag, urlsplit
+
+ROOT = Path(__file__).resolve().parents[1]
+VIEWPORT = {"width": 1440, "height": 900}  # the theme's full content width: 89 columns of code
+SCREENSHOTS = ("book/intro.html", "book/problems/p6_03_mass_damper_pulse.html",
+               "book/generated/claims.html", "book/generated/blocks.html",
+               "book/generated/status.html", "book/reference.html")
+CHROMIUM_CANDIDATES = ("/usr/lib/chromium/chromium", "/usr/bin/chromium", "chromium",
+                       "chromium-browser")
+MAX_LISTED = 8  # failures listed per page and check
+
+# Runs in the page after MathJax is done; returns what the checks need.
+PAGE_PROBE = r"""
+() => {
+  const out = {};
+  const visible = (e) => !!(e.offsetWidth || e.offsetHeight || e.getClientRects().length);
+  out.ids = [...document.querySelectorAll('[id]')].map(e => e.id)
+    .concat([...document.querySelectorAll('a[name]')].map(e => e.getAttribute('name')));
+  out.links = [...document.querySelectorAll('a[href]')].map(a => a.href);
+  out.images = [...document.querySelectorAll('img')].map(i => ({
+    src: i.currentSrc || i.src, ok: i.complete && i.naturalWidth > 0, alt: i.alt}));
+  const maths = [...document.querySelectorAll('.math')];
+  out.math = maths.length;
+  out.untypeset = maths.filter(m => !m.querySelector('mjx-container'))
+    .map(m => m.textContent.trim().slice(0, 80));
+  out.mathErrors = [...document.querySelectorAll('mjx-merror, [data-mjx-error]')]
+    .map(e => (e.getAttribute('data-mjx-error') || e.textContent).slice(0, 80));
+  // Raw TeX: text outside code, scripts and typeset math.
+  const main = document.querySelector('main') || document.body;
+  const walker = document.createTreeWalker(main, NodeFilter.SHOW_TEXT, {
+    acceptNode: (n) => n.parentElement.closest(
+      'pre, code, script, style, mjx-container, .MathJax, textarea, .highlight, kbd, samp')
+      ? NodeFilter.FILTER_REJECT : NodeFilter.FILTER_ACCEPT});
+  const raw = [];
+  const tex = /\\\(|\\\[|\\(frac|dot|ddot|omega|theta|mathrm|left|right|tfrac|sqrt|cdot|alpha|lambda|tau|text)\b|\$[^$\s][^$]*\$|\$\$/;
+  while (walker.nextNode()) {
+    const t = walker.currentNode.textContent;
+    if (tex.test(t)) raw.push(t.trim().slice(0, 100));
+  }
+  out.rawTex = raw;
+  // Code and output boxes whose content is wider than the box.
+  const boxes = [...document.querySelectorAll(
+    'div.highlight pre, .cell_output pre, .output pre, pre.literal-block, div.output_area pre, .cell_output .output')];
+  out.boxes = boxes.filter(visible).length;
+  out.cut = boxes.filter(b => visible(b) && b.scrollWidth > b.clientWidth + 1).map(b => {
+    const lines = b.textContent.split('\n');
+    const longest = lines.reduce((a, l) => l.length > a.length ? l : a, '');
+    return {width: b.clientWidth, content: b.scrollWidth, chars: longest.length,
+            line: longest.trim().slice(0, 90)};
+  });
+  // Tables wider than the page (the theme makes them scroll sideways).
+  const tables = [...document.querySelectorAll('.pst-scrollable-table-container, .cell_output .output')];
+  out.wideTables = tables.filter(t => visible(t) && t.querySelector('table')
+      && t.scrollWidth > t.clientWidth + 1)
+    .map(t => `box ${t.clientWidth} px < ${t.scrollWidth} px: ` +
+         t.querySelector('table').textContent.trim().replace(/\s+/g, ' ').slice(0, 70));
+  return out;
+}
+"""
+
+
+# Opens every folded cell, then waits (at most 20 s) for MathJax and for every image.
+SETTLE = r"""
+async () => {
+  document.querySelectorAll('details').forEach(d => d.open = true);
+  document.querySelectorAll('.toggle-hidden').forEach(e => e.classList.remove('toggle-hidden'));
+  const work = (async () => {
+    if (window.MathJax && MathJax.startup && MathJax.startup.promise) {
+      await MathJax.startup.promise;
+      if (MathJax.typesetPromise) await MathJax.typesetPromise();
+    }
+    await Promise.all([...document.images].map(i => i.decode().catch(() => null)));
+    return 'ok';
+  })();
+  const timeout = new Promise(r => setTimeout(() => r('MathJax or images not done in 20 s'), 20000));
+  return await Promise.race([work, timeout]);
+}
+"""
+
+
+def find_chromium() -> str | None:
+    env = os.environ.get("CH6_CHROMIUM")
+    if env:
+        return env if Path(env).exists() else None
+    for c in CHROMIUM_CANDIDATES:
+        found = c if Path(c).is_absolute() and Path(c).exists() else shutil.which(c)
+        if found:
+            return found
+    return None
+
+
+def skip(reason: str, required: bool) -> int:
+    bar = "!" * 78
+    print(f"\n{bar}\n!! BROWSER CHECK {'FAILED' if required else 'SKIPPED'}: {reason}\n"
+          f"!! The built site was NOT checked in a browser. Install Debian's chromium\n"
+          f"!! (apt-get install -y chromium) and the pinned environment (make env).\n{bar}\n",
+          file=sys.stderr)
+    return 1 if required else 0
+
+
+class _QuietHandler(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, format: str, *args: object) -> None:  # noqa: A002
+        pass
+
+
+def serve(directory: Path) -> tuple[http.server.ThreadingHTTPServer, str]:
+    handler = functools.partial(_QuietHandler, directory=str(directory))
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    return server, f"http://127.0.0.1:{server.server_address[1]}/"
+
+
+def pages_of(html: Path) -> list[str]:
+    skip_dirs = {"_static", "_sources", "_images"}
+    return sorted(p.relative_to(html).as_posix() for p in html.rglob("*.html")
+                  if not skip_dirs & set(p.relative_to(html).parts))
+
+
+def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]) -> int:
+    from playwright.sync_api import sync_playwright
+
+    pages = pages_of(html)
+    if not pages:
+        print(f"check_site: no HTML pages in {html}; build the book first (make book)",
+              file=sys.stderr)
+        return 1
+    server, base = serve(html)
+    problems: dict[str, dict[str, list[str]]] = defaultdict(lambda: defaultdict(list))
+    ids: dict[str, set[str]] = {}
+    links: dict[str, list[str]] = {}
+    counts = defaultdict(int)
+    shots.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    try:
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=chromium,
+                                         args=["--no-sandbox", "--disable-gpu"])
+            context = browser.new_context(viewport=dict(VIEWPORT, width=width),
+                                          service_workers="block")
+            current = {"page": ""}
+
+            def route(r):  # every request: the book's own files only
+                if r.request.url.startswith(base) or r.request.url.startswith("data:"):
+                    r.continue_()
+                else:
+                    problems[current["page"]]["request leaving the book"].append(r.request.url)
+                    r.abort()
+
+            context.route("**/*", route)
+            page = context.new_page()
+            page.on("console", lambda m: m.type == "error" and problems[current["page"]][
+                "console error"].append(f"{m.text} ({m.location.get('url', '')})"))
+            page.on("pageerror", lambda e: problems[current["page"]]["uncaught exception"]
+                    .append(str(e)))
+            page.on("requestfailed", lambda r: r.url.startswith(base) and problems[
+                current["page"]]["request failed"].append(f"{r.url}: {r.failure}"))
+            page.on("response", lambda r: r.status >= 400 and problems[current["page"]][
+                "HTTP error"].append(f"{r.status} {r.url}"))
+            for name in pages:
+                current["page"] = name
+                if 'http-equiv="refresh"' in (html / name).read_text(encoding="utf-8")[:2000].lower():
+                    # a redirect (index.html): check that it lands on a page of the book
+                    page.goto(base + name, wait_until="commit")
+                    page.wait_for_url(lambda u: u != base + name, timeout=10_000)
+                    page.wait_for_load_state("load")
+                else:
+                    page.goto(base + name, wait_until="load")
+                settled = page.evaluate(SETTLE)
+                if settled != "ok":
+                    problems[name]["page did not settle"].append(settled)
+                info = page.evaluate(PAGE_PROBE)
+                landed = page.url[len(base):] if page.url.startswith(base) else page.url
+                ids[urldefrag(landed)[0]] = set(info["ids"])
+                ids[name] = ids.get(name, set()) | set(info["ids"])
+                links[name] = info["links"]
+                counts["pages"] += 1
+                counts["math"] += info["math"]
+                counts["images"] += len(info["images"])
+                counts["code boxes"] += info["boxes"]
+                p = problems[name]
+                p["math not typeset"] += info["untypeset"]
+                p["MathJax error"] += info["mathErrors"]
+                p["raw TeX in the text"] += info["rawTex"]
+                p["image not loaded"] += [i["src"] for i in info["images"] if not i["ok"]]
+                p["code cut off"] += [f"{c['chars']} chars, box {c['width']} px < {c['content']} px:"
+                                      f" {c['line']}" for c in info["cut"]]
+                p["table cut off"] += info["wideTables"]
+                if name in SCREENSHOTS:
+                    page.evaluate("document.querySelectorAll('details').forEach(d => d.open = false)")
+                    out = shots / (name.replace("/", "_").removesuffix(".html") + ".png")
+                    page.screenshot(path=str(out), full_page=False)
+                    if name.startswith("book/problems/"):
+                        fig = page.query_selector("figure img, .cell_output img")
+                        if fig:
+                            fig.scroll_into_view_if_needed()
+                            page.screenshot(path=str(out.with_name(out.stem + "_figure.png")))
+            browser.close()
+    finally:
+        server.shutdown()
+
+    # Internal links and anchors, now that every page's ids are known.
+    n_links = 0
+    for name, hrefs in links.items():
+        for href in hrefs:
+            if not href.startswith(base):
+                continue  # external links are links, not requests: not followed
+            n_links += 1
+            target, frag = urldefrag(href[len(base):])
+            target = unquote(urlsplit(target).path) or "index.html"
+            if target.endswith("/"):
+                target += "index.html"
+            if not (html / target).is_file():
+                problems[name]["broken link"].append(href[len(base):])
+            elif frag and target.endswith(".html") and unquote(frag) not in ids.get(target, set()):
+                problems[name]["broken anchor"].append(href[len(base):])
+    counts["internal links"] = n_links
+
+    seconds = time.perf_counter() - start
+    failed = {n: {k: v for k, v in d.items() if v} for n, d in problems.items()}
+    failed = {n: d for n, d in failed.items() if d}
+    for name, d in sorted(failed.items()):
+        print(f"\n{name or '(before the first page)'}:")
+        for kind, items in d.items():
+            print(f"  {kind}: {len(items)}")
+            for it in items[:MAX_LISTED]:
+                print(f"    - {it}")
+            if len(items) > MAX_LISTED:
+                print(f"    ... and {len(items) - MAX_LISTED} more")
+    summary = ", ".join(f"{v} {k}" for k, v in counts.items())
+    print(f"\ncheck_site: {summary} checked in {seconds:.0f} s; screenshots in "
+          f"{shots.relative_to(ROOT) if shots.is_relative_to(ROOT) else shots}")
+    if failed:
+        kinds = defaultdict(int)
+        for d in failed.values():
+            for k, v in d.items():
+                kinds[k] += len(v)
+        print("check_site: FAILED on " + f"{len(failed)} of {counts['pages']} pages: "
+              + ", ".join(f"{k} ({v})" for k, v in sorted(kinds.items())))
+        return 1
+    print(f"check_site: all {counts['pages']} pages pass")
+    return 0
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--html", type=Path, default=ROOT / "_build" / "html")
+    ap.add_argument("--screenshots", type=Path, default=ROOT / "_build" / "screenshots")
+    ap.add_argument("--width", type=int, default=VIEWPORT["width"],
+                    help="window width in pixels (default %(default)s)")
+    ap.add_argument("--require", action="store_true",
+                    help="fail (instead of skipping) when Chromium or Playwright is missing")
+    args = ap.parse_args(argv)
+    required = args.require or bool(os.environ.get("CI"))
+    chromium = find_chromium()
+    if chromium is None:
+        return skip("no Chromium found (looked for " + ", ".join(CHROMIUM_CANDIDATES) + ")",
+                    required)
+    try:
+        import playwright  # noqa: F401
+    except ImportError:
+        return skip("the Python package playwright is not installed", required)
+    return check(args.html.resolve(), args.screenshots.resolve(), chromium, args.width)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
