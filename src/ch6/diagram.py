@@ -68,7 +68,8 @@ from __future__ import annotations
 
 import base64
 import io
-import math
+import json
+import os
 import re
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Sequence
@@ -722,6 +723,9 @@ class CompiledDiagram:
         """Largest ``|rhs(t, x) - f(t, x)| / (1 + |f(t, x)|)`` over ``samples`` of ``(t, x)``.
 
         Raises :class:`DiagramError` when ``f`` returns a different number of derivatives.
+        With the environment variable ``CH6_DIAGRAM_LOG`` set to a file name, each result
+        is also appended to that file (one JSON line), so a test run can report the
+        largest difference over all notebooks.
         """
         worst = 0.0
         count = 0
@@ -734,4 +738,8 @@ class CompiledDiagram:
             count += 1
         if count == 0:
             raise DiagramError("max_difference needs at least one (t, x) sample")
+        log = os.environ.get("CH6_DIAGRAM_LOG")     # maintainers: collect the differences of a run
+        if log:
+            with open(log, "a", encoding="utf-8") as fh:
+                fh.write(json.dumps({"states": self.state_names, "samples": count, "max": worst}) + "\n")
         return worst
