@@ -8,12 +8,13 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: help env book test unit nbval execute bench clean lock lab
+.PHONY: help env book test unit nbval execute bench clean lock lab check-site
 
 help:
 	@echo "make book     build the HTML book into _build/html (warnings are errors)"
 	@echo "make test     unit tests + nbval (strict) over every notebook + the book build"
 	@echo "              (in parallel: JOBS=auto workers; JOBS=0 runs serially)"
+	@echo "make check-site  check the built book in headless Chromium (every page)"
 	@echo "make execute  re-execute the notebooks in place, each in a fresh kernel"
 	@echo "make lab      open the problem notebooks in JupyterLab (kernel: this environment)"
 	@echo "make bench    ODE4 through solve_ivp against a bare numpy RK4 loop"
@@ -48,6 +49,11 @@ nbval: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -n $(JOBS)
 	$(MAKE) book
+	$(MAKE) check-site
+
+# The built book in headless Chromium (Debian's chromium package); skips loudly without it.
+check-site: $(STAMP)
+	$(BIN)/python tools/check_site.py
 
 execute: $(STAMP)
 	$(BIN)/python tools/execute_notebooks.py $(NB)
