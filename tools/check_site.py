@@ -234,6 +234,7 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
             browser.close()
     finally:
         server.shutdown()
+        server.server_close()
 
     # Internal links and anchors, now that every page's ids are known.
     n_links = 0

@@ -1,0 +1,63 @@
+"""tools/check_site.py finds what it is for, on a small synthetic site (needs Chromium)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+
+import check_site  # noqa: E402
+
+CHROMIUM = check_site.find_chromium()
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium: the browser check is skipped")
+pytest.importorskip("playwright")
+
+PAGE = """<!DOCTYPE html><html><head><meta charset="utf-8"><title>{title}</title>
+<link rel="icon" href="data:,"></head><body><main>{body}</main></body></html>"""
+
+GOOD = PAGE.format(title="good", body="""
+<h1 id="top">Good</h1><p>A link to <a href="bad.html#here">a section</a> and
+<a href="https://example.org/">an outside page</a> (a link, not a request).</p>
+<div class="highlight"><pre style="width: 40em">print("short")</pre></div>""")
+
+BAD = PAGE.format(title="bad", body="""
+<h1 id="here">Bad</h1>
+<p>Raw TeX left over: $\\omega_n$ and \\(x\\).</p>
+<img src="missing.png" alt="a missing figure">
+<img src="https://example.org/remote.png" alt="a remote figure">
+<a href="nowhere.html">a broken link</a> <a href="good.html#no-such-anchor">a broken anchor</a>
+<div class="highlight"><pre style="width: 10em; overflow-x: auto">""" + "x" * 120 + """</pre></div>
+<script>console.error("boom"); undefined_function();</script>""")
+
+
+def run(tmp_path: Path, pages: dict[str, str], capsys: pytest.CaptureFixture) -> tuple[int, str]:
+    html = tmp_path / "html"
+    html.mkdir()
+    for name, text in pages.items():
+        (html / name).write_text(text, encoding="utf-8")
+    code = check_site.check(html, tmp_path / "shots", CHROMIUM)
+    return code, capsys.readouterr().out
+
+
+def test_a_clean_site_passes(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    code, out = run(tmp_path, {"good.html": GOOD, "bad.html": PAGE.format(
+        title="b", body='<h1 id="here">B</h1><a href="good.html#top">back</a>')}, capsys)
+    assert code == 0, out
+    assert "check_site: all 2 pages pass" in out
+
+
+def test_every_kind_of_fault_is_reported(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    code, out = run(tmp_path, {"good.html": GOOD, "bad.html": BAD}, capsys)
+    assert code == 1
+    bad = out.split("bad.html:", 1)[1]
+    for kind in ("raw TeX in the text: 1", "image not loaded: 2", "broken link: 1",
+                 "broken anchor: 1", "code cut off: 1", "console error:",
+                 "uncaught exception: 1", "request leaving the book: 1"):
+        assert kind in bad, (kind, out)
+    assert "https://example.org/remote.png" in bad
+    assert "good.html:" not in out.split("bad.html:", 1)[0]  # the good page is clean
+    assert "FAILED on 1 of 2 pages" in out
