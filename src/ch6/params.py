@@ -1,6 +1,6 @@
 """Parameter tables with units and provenance.
 
-The solutions text gives only some numbers; ``params.md`` tags every value as
+The solutions text gives only some numbers; every value a notebook uses is tagged as
 
 * **stated**: written in the solutions text;
 * **derived**: computed from stated values (computed in the notebook, never typed);
