@@ -77,8 +77,9 @@ SIMULINK_BLOCKS: dict[str, str] = {
     "Sine Wave": "{py:func}`ch6.blocks.sine_wave`",
     "Ramp": "{py:func}`ch6.blocks.ramp`",
     "Derivative": "the time derivative of the source signal, written out exactly",
-    "Transfer Fcn": "{py:meth}`ch6.lti.StateSpace.from_tf` then `.rhs(u)`",
-    "State-Space": "{py:class}`ch6.lti.StateSpace` `(A, B, C, D).rhs(u)`",
+    "Transfer Fcn": "`StateSpace.from_tf(num, den).rhs(u)` "
+                    "({py:meth}`ch6.lti.StateSpace.from_tf`)",
+    "State-Space": "`StateSpace(A, B, C, D).rhs(u)` ({py:class}`ch6.lti.StateSpace`)",
     "Manual Switch": "a Python `if` (or a parameter) choosing one of the two inputs",
     "Mux": "a list of signals `[u1, u2]`",
     "Demux": "indexing: `u[0]`, `u[1]`",
@@ -91,9 +92,9 @@ SIMULINK_BLOCKS: dict[str, str] = {
 
 # MATLAB command -> its Python twin, in MyST markdown.
 MATLAB_COMMANDS: dict[str, str] = {
-    "tf": "{py:meth}`ch6.lti.StateSpace.from_tf` `(num, den)`",
-    "ss": "{py:class}`ch6.lti.StateSpace` `(A, B, C, D)`",
-    "lsim": "{py:func}`ch6.lti.lsim` `(sys, u, t, x0, hold=...)`, the hold stated",
+    "tf": "`StateSpace.from_tf(num, den)` ({py:meth}`ch6.lti.StateSpace.from_tf`)",
+    "ss": "`StateSpace(A, B, C, D)` ({py:class}`ch6.lti.StateSpace`)",
+    "lsim": "`lsim(sys, u, t, x0, hold=...)`, the hold stated ({py:func}`ch6.lti.lsim`)",
     "sim": "`solve_ivp(f, (0, t_stop), x0, method=ODE4, dt=dt)` "
            "with {py:class}`ch6.solvers.ODE4`",
     "ode45": "`solve_ivp(f, t_span, x0, method=\"RK45\")`",
