@@ -124,10 +124,19 @@ def test_missing_and_extra_figures_and_metadata_are_reported():
 
 def test_timings_are_merged_into_one_json_object(tmp_path):
     file = tmp_path / "_build" / "timings.json"
-    ch6_timings.record_timings({ROOT / "book" / "a.ipynb": 1.234}, file)
-    ch6_timings.record_timings({ROOT / "book" / "b.ipynb": 2.0}, file)
-    ch6_timings.record_timings({ROOT / "book" / "a.ipynb": 3.0}, file)
-    assert json.loads(file.read_text()) == {"book/a.ipynb": 3.0, "book/b.ipynb": 2.0}
+    a = ROOT / "book" / "problems" / "p6_01_disk_viscous_friction.ipynb"
+    b = ROOT / "book" / "problems" / "p6_03_mass_damper_pulse.ipynb"
+    ch6_timings.record_timings({a: 1.234}, file)
+    ch6_timings.record_timings({b: 2.0}, file)
+    ch6_timings.record_timings({a: 3.0}, file)
+    assert json.loads(file.read_text()) == {
+        "book/problems/p6_01_disk_viscous_friction.ipynb": 3.0,
+        "book/problems/p6_03_mass_damper_pulse.ipynb": 2.0}
+    # a notebook that no longer exists is dropped at the next merge
+    file.write_text(json.dumps({"book/problems/p6_99_gone.ipynb": 1.0}))
+    ch6_timings.record_timings({a: 1.0}, file)
+    assert json.loads(file.read_text()) == {
+        "book/problems/p6_01_disk_viscous_friction.ipynb": 1.0}
 
 
 def test_consecutive_streams_of_one_name_are_merged():

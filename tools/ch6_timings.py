@@ -50,6 +50,9 @@ def record_timings(seconds: dict, file: Path = TIMINGS) -> None:
             fcntl.flock(lock, fcntl.LOCK_EX)
         data = read_timings(file)
         data.update({_key(p): round(float(s), 1) for p, s in seconds.items()})
+        # forget notebooks that were removed or renamed (keys relative to the repository)
+        data = {k: v for k, v in data.items()
+                if Path(k).is_absolute() or (ROOT / k).exists()}
         fd, tmp = tempfile.mkstemp(dir=file.parent, prefix=".timings-", suffix=".json")
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             json.dump(dict(sorted(data.items())), fh, indent=1)
