@@ -57,8 +57,10 @@ def book(tmp_path: Path) -> Path:
     notebook(probs / "p6_10_rl.ipynb", "Problem 6.10: An RL circuit",
              [claim("current", problem="6.10")], diagram=diagram)
     notebook(probs / "p6_11_draft.ipynb", "Problem 6.11: Work in progress", [claim("x", False, "6.11")])
+    notebook(tmp_path / "book" / "solvers.ipynb", "The solvers", None)
     (tmp_path / "_toc.yml").write_text(
-        "format: jb-book\nroot: book/intro\nparts:\n  - caption: Problems\n    chapters:\n"
+        "format: jb-book\nroot: book/intro\nparts:\n  - caption: Background\n    chapters:\n"
+        "      - file: book/solvers\n  - caption: Problems\n    chapters:\n"
         "      - file: book/problems/p6_01_disk\n      - file: book/problems/p6_10_rl.ipynb\n",
         encoding="utf-8")
     return tmp_path
@@ -84,12 +86,13 @@ def test_pages_from_listed_problems(book: Path) -> None:
 def test_status_reads_timings(book: Path) -> None:
     (book / "_build").mkdir()
     (book / "_build/timings.json").write_text(json.dumps(
-        {"book/problems/p6_01_disk.ipynb": 5.54, "book/status.ipynb": 1.0}), encoding="utf-8")
+        {"book/problems/p6_01_disk.ipynb": 5.54, "book/solvers.ipynb": 12.0}), encoding="utf-8")
     ch6_pages.write_pages(book)
     status = (book / "book/generated/status.md").read_text(encoding="utf-8")
     assert "| [6.1](../problems/p6_01_disk.ipynb) | A disk | 5.5 | 2/2 | yes |" in status
     assert "| [6.10](../problems/p6_10_rl.ipynb) | An RL circuit | – | 1/1 | yes |" in status
     assert "(1 of 2 notebooks measured" in status
+    assert "| [The solvers](../solvers.ipynb) | 12.0 |" in status   # other notebooks, timed too
 
 
 def test_failing_claim_stops_the_build(book: Path) -> None:

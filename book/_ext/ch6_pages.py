@@ -25,6 +25,7 @@ book's Sphinx extension ``ch6_book`` calls :func:`write_pages` at the start of a
 from __future__ import annotations
 
 import json
+import os
 import platform
 import re
 import sys
@@ -34,7 +35,8 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator
 
 __all__ = [
-    "GenerationError", "Problem", "read_problem", "read_problems", "toc_problems", "read_timings",
+    "GenerationError", "Problem", "read_problem", "read_problems", "toc_problems",
+    "toc_notebooks", "read_timings",
     "claims_page", "blocks_page", "status_page", "write_pages", "matlab_names",
     "SIMULINK_BLOCKS", "MATLAB_COMMANDS", "GENERATED", "PAGES",
 ]
@@ -279,6 +281,12 @@ def _walk_blocks(diagram: dict, path: Path) -> Iterator[dict]:
 
 def toc_problems(root: Path) -> list[Path]:
     """The problem notebooks that ``_toc.yml`` lists (the book's problems), as paths."""
+    return [p for p in toc_notebooks(root)
+            if p.parent == Path(root) / PROBLEMS and _PROBLEM_FILE.match(p.name)]
+
+
+def toc_notebooks(root: Path) -> list[Path]:
+    """Every notebook that ``_toc.yml`` lists, in its order, as paths."""
     import yaml  # PyYAML comes with jupyter-book
 
     toc_path = Path(root) / "_toc.yml"
@@ -303,11 +311,25 @@ def toc_problems(root: Path) -> list[Path]:
     for f in files:
         f = f[:-len(".ipynb")] if f.endswith(".ipynb") else f
         path = Path(root) / (f + ".ipynb")
-        if path.parent == Path(root) / PROBLEMS and _PROBLEM_FILE.match(path.name):
-            if not path.exists():
-                raise GenerationError(f"_toc.yml lists {f}, but {path} does not exist")
+        if path.exists():
             out.append(path)
+        elif path.parent == Path(root) / PROBLEMS and _PROBLEM_FILE.match(path.name):
+            raise GenerationError(f"_toc.yml lists {f}, but {path} does not exist")
     return out
+
+
+def _heading(path: Path) -> str:
+    """The first '# ' heading of a notebook (its title), or its file name."""
+    try:
+        nb = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise GenerationError(f"{path}: cannot read the notebook: {exc}") from exc
+    for cell in nb.get("cells", []):
+        if cell.get("cell_type") == "markdown":
+            first = _source(cell).strip().splitlines()[:1]
+            if first and first[0].startswith("# "):
+                return first[0][2:].strip()
+    return path.stem
 
 
 def read_problems(problems_dir: Path, paths: Iterable[Path] | None = None) -> list[Problem]:
@@ -518,8 +540,12 @@ STATUS_PACKAGES = ("ch6", "numpy", "scipy", "sympy", "matplotlib", "schemdraw",
                    "jupyter-book", "sphinx", "myst-nb", "nbval", "pytest")
 
 
-def status_page(problems: list[Problem], timings: dict[str, float] | None) -> str:
-    """The status page: time, claims per problem, and the building environment's versions."""
+def status_page(problems: list[Problem], timings: dict[str, float] | None,
+                others: Iterable[tuple[str, str, str]] = ()) -> str:
+    """The status page: time, claims per problem, and the building environment's versions.
+
+    ``others`` are the book's other notebooks as (link, title, stem), timed too.
+    """
     rows, total_s, measured = [], 0.0, 0
     for p in problems:
         sec = None if timings is None else timings.get(p.path.stem)
@@ -543,6 +569,13 @@ def status_page(problems: list[Problem], timings: dict[str, float] | None) -> st
                  f"kernel, as measured by the last test run or `make execute` of this "
                  f"checkout ({measured} of {len(problems)} notebooks measured; – is not "
                  f"measured).")
+    other_rows = []
+    for link, title, stem in others:
+        sec = None if timings is None else timings.get(stem)
+        other_rows.append([f"[{title.replace('|', chr(92) + '|')}]({link})",
+                           "–" if sec is None else f"{sec:.1f}"])
+    other_text = ("\n\nThe book's other notebooks, stored executed and tested the same way:\n\n"
+                  + _table(["notebook", "time (s)"], other_rows, "lr")) if other_rows else ""
     versions = [["Python", platform.python_version()]]
     for pkg in STATUS_PACKAGES:
         try:
@@ -557,6 +590,7 @@ def status_page(problems: list[Problem], timings: dict[str, float] | None) -> st
             "(all of them are listed in the {ref}`claims index <claims-index>`).\n\n"
             f"{tnote}\n\n"
             + _table(["problem", "system", "time (s)", "claims hold", "all hold"], rows, "llrrc")
+            + other_text
             + "\n\n## Environment\n\n"
             "The packages of the environment that built this copy of the book (pinned in "
             "`requirements/constraints.txt`).\n\n"
@@ -571,11 +605,14 @@ def write_pages(root: Path, out_dir: Path | None = None) -> list[Path]:
     root = Path(root)
     problems = read_problems(root / PROBLEMS, toc_problems(root))
     timings = read_timings(root / TIMINGS)
-    pages = {"status.md": status_page(problems, timings),
+    out_dir = Path(out_dir) if out_dir is not None else root / GENERATED
+    in_problems = {p.path.resolve() for p in problems}
+    others = [(Path(os.path.relpath(nb, out_dir)).as_posix(), _heading(nb), nb.stem)
+              for nb in toc_notebooks(root) if nb.resolve() not in in_problems]
+    pages = {"status.md": status_page(problems, timings, others),
              "claims.md": claims_page(problems),
              "blocks.md": blocks_page(problems)}
     assert set(pages) == set(PAGES)
-    out_dir = Path(out_dir) if out_dir is not None else root / GENERATED
     out_dir.mkdir(parents=True, exist_ok=True)
     changed = []
     for name, text in pages.items():
