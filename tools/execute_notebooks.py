@@ -73,17 +73,13 @@ def main(argv: list[str]) -> int:
              if ".ipynb_checkpoints" not in p.parts and "_build" not in p.parts]
     # The status page summarises the other notebooks: run it last, always.
     status = (ROOT / "book" / "status.ipynb").resolve()
-    paths = [p for p in paths if p != status]
-    timings = {}
+    paths = [p for p in paths if p != status] + ([status] if status.exists() else [])
     for p in paths:
         s = execute(p)
-        timings[p] = s
-        print(f"{s:6.1f} s  {p.relative_to(ROOT)}")
-    record_timings(timings)  # before the status page, which reads them
-    if status.exists():
-        s = execute(status)
-        record_timings({status: s})
-        print(f"{s:6.1f} s  {status.relative_to(ROOT)}")
+        inside = ROOT in p.parents
+        if inside:
+            record_timings({p: s})  # at once: the status page (last) reads them
+        print(f"{s:6.1f} s  {p.relative_to(ROOT) if inside else p}")
     return 0
 
 
