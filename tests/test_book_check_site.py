@@ -27,8 +27,8 @@ GOOD = PAGE.format(title="good", body="""
 BAD = PAGE.format(title="bad", body="""
 <h1 id="here">Bad</h1>
 <p>Raw TeX left over: $\\omega_n$ and \\(x\\).</p>
-<img src="missing.png" alt="a missing figure">
-<img src="https://example.org/remote.png" alt="a remote figure">
+<img src="missing.png" alt="missing.png">
+<img src="https://example.org/remote.png" alt="a remote figure of the response">
 <a href="nowhere.html">a broken link</a> <a href="good.html#no-such-anchor">a broken anchor</a>
 <div class="highlight"><pre style="width: 10em; overflow-x: auto">""" + "x" * 120 + """</pre></div>
 <script>console.error("boom"); undefined_function();</script>""")
@@ -55,9 +55,19 @@ def test_every_kind_of_fault_is_reported(tmp_path: Path, capsys: pytest.CaptureF
     assert code == 1
     bad = out.split("bad.html:", 1)[1]
     for kind in ("raw TeX in the text: 1", "image not loaded: 2", "broken link: 1",
+                 "image without an alt text in words: 1",
                  "broken anchor: 1", "code cut off: 1", "console error:",
                  "uncaught exception: 1", "request leaving the book: 1"):
         assert kind in bad, (kind, out)
     assert "https://example.org/remote.png" in bad
     assert "good.html:" not in out.split("bad.html:", 1)[0]  # the good page is clean
     assert "FAILED on 1 of 2 pages" in out
+
+
+def test_alt_text_in_words() -> None:
+    ok = check_site.alt_in_words
+    assert ok("http://h/_images/a.png", "Velocity of the disk against time, decaying to zero")
+    assert not ok("http://h/_images/a.png", "")
+    assert not ok("http://h/_images/a.png", "_build/jupyter_execute/4c008c08cc2204eb.png")
+    assert not ok("http://h/_images/a.png", "figure")
+    assert ok("http://h/_static/minus.png", "-")  # the theme's icons are exempt

@@ -10,7 +10,8 @@ checked for:
 
 * math: every ``.math`` element typeset by MathJax, no MathJax error, no raw TeX left in
   the text (``\\(``, ``\\[``, ``$...$``, ``\\frac`` ... outside code);
-* images: every ``<img>`` loaded (complete, with a non-zero natural width);
+* images: every ``<img>`` loaded (complete, with a non-zero natural width) and has an
+  alt text in words (not empty, not a file name);
 * console: no console error and no uncaught exception;
 * requests: none leaves the book's own files (any other host is blocked and reported),
   and none fails or answers with an HTTP error;
@@ -29,6 +30,7 @@ import argparse
 import functools
 import http.server
 import os
+import re
 import shutil
 import sys
 import threading
@@ -45,6 +47,8 @@ SCREENSHOTS = ("book/intro.html", "book/problems/p6_03_mass_damper_pulse.html",
 CHROMIUM_CANDIDATES = ("/usr/lib/chromium/chromium", "/usr/bin/chromium", "chromium",
                        "chromium-browser")
 MAX_LISTED = 8  # failures listed per page and check
+_ALT_IN_WORDS = re.compile(r"[A-Za-z]{3,}(\W+[A-Za-z]{2,}){2,}")  # a few words at least
+_ALT_IS_PATH = re.compile(r"\.(png|svg|jpe?g|gif)\b|^\S*/\S*$|^[0-9a-f]{16,}", re.I)
 
 # Runs in the page after MathJax is done; returns what the checks need.
 PAGE_PROBE = r"""
@@ -113,6 +117,17 @@ async () => {
   return await Promise.race([work, timeout]);
 }
 """
+
+
+def alt_in_words(src: str, alt: str | None) -> bool:
+    """A figure's alt text says what it shows: a few words, not a file name.
+
+    The theme's own icons (under ``_static/``) are exempt.
+    """
+    if "/_static/" in src:
+        return True
+    alt = alt or ""
+    return bool(_ALT_IN_WORDS.search(alt)) and not _ALT_IS_PATH.search(alt)
 
 
 def find_chromium() -> str | None:
@@ -219,6 +234,9 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
                 p["MathJax error"] += info["mathErrors"]
                 p["raw TeX in the text"] += info["rawTex"]
                 p["image not loaded"] += [i["src"] for i in info["images"] if not i["ok"]]
+                p["image without an alt text in words"] += [
+                    f"{i['src'].rsplit('/', 1)[-1]}: alt={i['alt']!r}" for i in info["images"]
+                    if not alt_in_words(i["src"], i["alt"])]
                 p["code cut off"] += [f"{c['chars']} chars, box {c['width']} px < {c['content']} px:"
                                       f" {c['line']}" for c in info["cut"]]
                 p["table cut off"] += info["wideTables"]
