@@ -178,7 +178,8 @@ def pulse_generator(t: Any, amplitude: float = 1.0, period: float = 1.0, pulse_w
 
     Examples
     --------
-    >>> pulse_generator([0.0, 0.001, 0.002, 0.02], amplitude=5500, period=0.02, pulse_width=10)
+    >>> t = [0.0, 0.001, 0.002, 0.02]
+    >>> pulse_generator(t, amplitude=5500, period=0.02, pulse_width=10)
     array([5500., 5500.,    0., 5500.])
     """
     if not (np.isfinite(period) and period > 0):

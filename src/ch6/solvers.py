@@ -538,7 +538,8 @@ class ODE4(FixedStepSolver):
     >>> from scipy.integrate import solve_ivp
     >>> from ch6 import ODE4
     >>> sol = solve_ivp(lambda t, y: -y, (0, 1), [1.0], method=ODE4, dt=0.01)
-    >>> print(f"{sol.y[0, -1]:.10f} error {abs(sol.y[0, -1] - np.exp(-1)):.1e} nfev {sol.nfev}")
+    >>> y1 = sol.y[0, -1]
+    >>> print(f"{y1:.10f} error {abs(y1 - np.exp(-1)):.1e} nfev {sol.nfev}")
     0.3678794412 error 3.1e-11 nfev 401
     """
 

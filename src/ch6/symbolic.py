@@ -474,7 +474,8 @@ def recover_parameters(symbolic: Any, printed: Any, unknowns: Sequence[sp.Symbol
     >>> m, k = sp.symbols("m k", positive=True)
     >>> A = sp.Matrix([[0, 1], [-k / m, 0]])
     >>> B = sp.Matrix([[0], [1 / m]])
-    >>> r = recover_parameters([A, B], [[["0", "1"], ["-33.333", "0"]], [["0"], ["0.33333"]]], [m, k])
+    >>> printed = [[["0", "1"], ["-33.333", "0"]], [["0"], ["0.33333"]]]
+    >>> r = recover_parameters([A, B], printed, [m, k])
     >>> {str(s): f"{float(v):.4f}" for s, v in r.solved.items()}
     {'m': '3.0000', 'k': '100.0000'}
     >>> r.used
