@@ -199,6 +199,17 @@ def _route(p, dp, q, dq, lane_y: float, tap_x: float | None, shift: float = 0.0
     return [p, (x_out, p[1]), (x_out, lane_y), (q1[0], lane_y), (q1[0], q[1]), q]
 
 
+def _hits(pts, blocks, pad: float = 0.08) -> bool:
+    """Whether a path of horizontal and vertical segments crosses one of the blocks."""
+    for (x0, y0), (x1, y1) in zip(pts[:-1], pts[1:]):
+        lx, hx, ly, hy = min(x0, x1), max(x0, x1), min(y0, y1), max(y0, y1)
+        for g in blocks:
+            if (lx < g.right + pad and hx > g.left - pad and ly < g.cy + g.h / 2 + pad
+                    and hy > g.cy - g.h / 2 - pad):
+                return True
+    return False
+
+
 def draw_diagram(diagram, max_width: float = 7.5):
     import schemdraw
     import schemdraw.elements as elm
@@ -294,6 +305,7 @@ def draw_diagram(diagram, max_width: float = 7.5):
                 d += elm.Label().at((g.cx, name_y - 0.36)).label(under, fontsize=8, color="#333333")
 
         lane = 0
+        over = 0
         uturns: dict[str, int] = {}
         taps: dict[tuple[str, int], float] = {}
         for w in wires:
@@ -315,6 +327,21 @@ def draw_diagram(diagram, max_width: float = 7.5):
                 uturns[w.dst] = n_u + 1
                 shift = 0.22 * n_u
             pts = _route(p, dp, q, dq, lane_y, tap_x, shift)
+            others = [g for g in geo.values() if g.b.name not in (w.src, w.dst)]
+            if _hits(pts, others) and dq[1] == 0:
+                # a block is in the way: go round above the blocks in between, or below
+                x_a = tap_x if tap_x is not None else p[0] + dp[0] * GAP
+                x_b = q[0] + dq[0] * GAP
+                lo_x, hi_x = min(x_a, x_b), max(x_a, x_b)
+                span = [g for g in geo.values() if g.right >= lo_x and g.left <= hi_x] or list(geo.values())
+                top = max(g.cy + g.h / 2 for g in span) + 0.45 + 0.3 * over
+                low = min(g.cy - g.h / 2 for g in span) - 0.75 - 0.3 * over
+                for y_lane in (top, low):
+                    alt = [p, (x_a, p[1]), (x_a, y_lane), (x_b, y_lane), (x_b, q[1]), q]
+                    if not _hits(alt, others):
+                        pts = alt
+                        over += 1
+                        break
             pts = [pt for i, pt in enumerate(pts) if i == 0 or np.hypot(pt[0] - pts[i - 1][0],
                                                                          pt[1] - pts[i - 1][1]) > 1e-9]
             for a, c in zip(pts[:-2], pts[1:-1]):
