@@ -164,3 +164,18 @@ def test_plain_text_behind_html_may_be_wide(tmp_path, reference):
     code["outputs"] = [{"output_type": "display_data", "metadata": {},
                         "data": {"text/plain": "z" * 120, "text/html": "<table></table>"}}]
     assert nc.width_problems(_write(tmp_path, nb)) == []
+
+
+@pytest.mark.parametrize("stated, computed, tolerance, flagged", [
+    ("1.46758e+07", "14675760.0000", "± 14.7", False),   # "g" rounded the stated value
+    ("43 rad/s", "43.09 rad/s", "± 0.5", False),
+    ("43 rad/s", "44.00 rad/s", "± 0.5", True),
+    ("0.1 N·s", "0.1000 N·s", "± 1e-09", False),
+    ("2.7", "2.7600", "± 0.05", True),
+    ("−1.5", "-1.5000", "± 0.01", False),
+])
+def test_numeric_recheck_allows_only_the_rounding_of_the_shown_digits(
+        stated, computed, tolerance, flagged):
+    rec = {"claim": "c", "stated": stated, "computed": computed, "tolerance": tolerance,
+           "passed": True, "kind": "numeric"}
+    assert (nc._recheck_numeric(rec) is not None) == flagged

@@ -65,14 +65,18 @@ def _problem_number(path: Path) -> str | None:
 _NUMBER = re.compile(r"^\s*([-+−]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?)")
 
 
-def _number(text: str) -> tuple[float, int] | None:
-    """The leading number of a claims cell and its count of decimals, or None."""
+def _number(text: str) -> tuple[float, float] | None:
+    """The leading number of a claims cell and the unit of its last shown digit, or None.
+
+    ``"0.1000 N"`` -> (0.1, 1e-4); ``"1.46758e+07"`` -> (14675800.0, 100.0).
+    """
     m = _NUMBER.match(text.replace("−", "-"))
     if not m:
         return None
     s = m.group(1)
-    decimals = len(s.split(".")[1].split("e")[0].split("E")[0]) if "." in s else 0
-    return float(s), decimals
+    mantissa, _, exponent = s.lower().partition("e")
+    decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+    return float(s), 10.0 ** (int(exponent or 0) - decimals)
 
 
 def _recheck_numeric(rec: dict) -> str | None:
@@ -85,9 +89,12 @@ def _recheck_numeric(rec: dict) -> str | None:
         tolerance = float(tol.group(1))
     except ValueError:
         return None
-    (s, s_dec), (c, c_dec) = stated, computed
-    # both values are shown rounded (tolerance to 3 significant digits)
-    slack = 0.5 * 10.0 ** -c_dec + (0.5 * 10.0 ** -s_dec if s_dec else 0.0) + 0.01 * tolerance
+    (s, s_unit), (c, c_unit) = stated, computed
+    # The computed value is shown rounded (half a unit of its last digit); the stated one
+    # with format "g", exact unless it needed all 6 significant digits; the tolerance
+    # with 3 significant digits.
+    digits = len(re.sub(r"[^0-9]", "", rec["stated"].lower().split("e")[0].split()[0]).lstrip("0"))
+    slack = 0.5 * c_unit + (0.5 * s_unit if digits >= 6 else 0.0) + 0.005 * tolerance
     if abs(c - s) > tolerance + slack + 1e-12 * max(abs(s), 1.0):
         return (f"claim {rec.get('claim')!r} is stored as passed, but |computed - stated| = "
                 f"|{c:g} - {s:g}| exceeds its tolerance {tolerance:g}")
