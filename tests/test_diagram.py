@@ -194,3 +194,11 @@ def test_display_carries_listing_and_metadata():
     assert "int_v [Integrator] initial_condition=0.1, state='v'" in data["text/plain"]
     blocks = meta["ch6.diagram"]["blocks"]
     assert {"name": "sum", "type": "Sum", "params": {"signs": "+--"}} in blocks
+
+
+def test_description_is_json_even_with_infinite_limits():
+    import json
+    d = Diagram().add("c", "Clock").add("sat", "Saturation", upper_limit=np.inf, lower_limit=0.0)
+    d.add("int", "Integrator").connect("c", "sat").connect("sat", "int")
+    text = json.dumps(d.describe(), allow_nan=False)
+    assert '"upper_limit": "inf"' in text

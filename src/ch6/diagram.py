@@ -69,6 +69,7 @@ from __future__ import annotations
 import base64
 import io
 import json
+import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -444,10 +445,14 @@ class Diagram:
 
 
 def _jsonable(v: Any) -> Any:
+    """A parameter value for JSON: lists for arrays, and "inf"/"-inf"/"nan" as strings
+    (JSON has no infinite numbers; a Saturation's open limit is ``inf``)."""
     if isinstance(v, np.ndarray):
-        return v.tolist()
+        return [_jsonable(x) for x in v.tolist()]
     if isinstance(v, (np.floating, np.integer)):
-        return v.item()
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return str(v)
     if isinstance(v, (list, tuple)):
         return [_jsonable(x) for x in v]
     return v
