@@ -230,3 +230,6 @@ def test_execute_is_byte_stable_and_nbval_catches_every_mutation(tmp_path):
             "size differs" in failed[f"mutant::Cell {i}"]
     assert "has 0 figure(s)" in failed["mutant::Cell 5"]
     assert "'ch6.claims' differs" in failed["mutant::Cell 6"]
+    # ... and the run says in one line what to do about the mutated notebook
+    assert "re-execute it with `make execute NB=" in run.stdout and \
+        "git checkout -- " in run.stdout and "mutant.ipynb" in run.stdout, log

@@ -185,3 +185,20 @@ def pytest_sessionfinish(session, exitstatus):
             record_timings(done)
         except OSError:  # a read-only checkout: timings are a convenience
             pass
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    """One line per notebook whose stored outputs no longer match: what to do about it."""
+    failed = sorted({Path(rep.fspath) for rep in terminalreporter.stats.get("failed", [])
+                     if str(rep.fspath).endswith(".ipynb")})
+    if not failed:
+        return
+    terminalreporter.section("stored notebook outputs differ")
+    for path in failed:
+        try:
+            rel = path.resolve().relative_to(ROOT).as_posix()
+        except ValueError:
+            rel = str(path)
+        terminalreporter.write_line(
+            f"{rel}: if you changed it on purpose, re-execute it with `make execute NB={rel}` "
+            f"and commit it; otherwise discard your change with `git checkout -- {rel}`.")
