@@ -72,6 +72,7 @@ import json
 import math
 import os
 import re
+import textwrap
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Sequence
 
@@ -403,6 +404,7 @@ class Diagram:
         return out
 
     def __str__(self) -> str:
+        """The text listing: blocks with their parameters, then the wires (88 columns)."""
         return "\n".join(self._listing(""))
 
     def _listing(self, indent: str) -> list[str]:
@@ -410,7 +412,10 @@ class Diagram:
         for b in self._blocks.values():
             params = ", ".join(f"{k}={_fmt(v)}" for k, v in b.params.items()
                                if k != "diagram" and v is not None)
-            lines.append(f"{indent}  {b.name} [{b.type}] {params}".rstrip())
+            lines.extend(textwrap.wrap(f"{b.name} [{b.type}] {params}".rstrip(), 88,
+                                       initial_indent=indent + "  ",
+                                       subsequent_indent=indent + "      ",
+                                       break_long_words=True, break_on_hyphens=False))
             if b.type == "Subsystem":
                 lines.extend(b.params["diagram"]._listing(indent + "    "))
         for w in self._wires:
