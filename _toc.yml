@@ -16,6 +16,24 @@ parts:
       - file: book/problems/p6_07_amplitude_ratio_sweep
       - file: book/problems/p6_08_rlc_circuit
       - file: book/problems/p6_09_rlc_lsim
+      - file: book/problems/p6_10_nonlinear_rl_circuit
+      - file: book/problems/p6_11_mass_one_sided_spring
+      - file: book/problems/p6_12_nonlinear_linearized
+      - file: book/problems/p6_13_stick_slip_friction
+      - file: book/problems/p6_14_quarter_car_symmetric_damper
+      - file: book/problems/p6_15_quarter_car_asymmetric_damper
+      - file: book/problems/p6_16_washout_filter
+      - file: book/problems/p6_17_washout_filter_lsim
+      - file: book/problems/p6_18_coffee_cooling
+      - file: book/problems/p6_19_wind_turbine
+      - file: book/problems/p6_20_pantograph
+      - file: book/problems/p6_21_dual_disk_pulses
+      - file: book/problems/p6_22_locomotive_cars
+      - file: book/problems/p6_23_quarter_car_bump
+      - file: book/problems/p6_25_room_heater
+      - file: book/problems/p6_26_hydraulic_damper_incompressible
+      - file: book/problems/p6_27_hydraulic_damper_compressible
+      - file: book/problems/p6_28_electro_pneumatic_actuator
   - caption: Reference
     chapters:
       - file: book/notes
