@@ -6,7 +6,7 @@ evaluation along a trajectory needs. Inside a fixed-step run the right-hand side
 called with one state at a time, four times per RK4 step, and numpy's per-call overhead
 on scalars (``np.abs``, ``np.sign``, ``np.sqrt`` of a Python float) then dominates. A run
 of 10^5 steps, as the hydraulic and pneumatic problems need at ``h = 1e-5`` s, is several
-times faster with the same expressions printed for the :mod:`math` module, which is what
+times faster with the same expressions printed for the ``math`` module, which is what
 :func:`fast_rhs` does. The model, the inputs and the results are the same (to
 round-off: ``math`` and numpy may differ in the last bit of a transcendental function).
 """
@@ -25,7 +25,7 @@ __all__ = ["fast_rhs"]
 
 def fast_rhs(model: StateModel, u: Callable[..., Any] | None = None, *,
              feedback: bool = False) -> Callable[[float, np.ndarray], np.ndarray]:
-    """``fun(t, x)`` for ``solve_ivp``, like :meth:`StateModel.rhs`, compiled to scalar math.
+    """``fun(t, x)`` for ``solve_ivp``, like :meth:`ch6.symbolic.StateModel.rhs`, compiled to scalar math.
 
     Parameters
     ----------
@@ -41,7 +41,7 @@ def fast_rhs(model: StateModel, u: Callable[..., Any] | None = None, *,
     -------
     callable
         ``fun(t, x)`` returning a float array of the state's shape. It takes one state
-        (shape ``(n,)``); for a whole trajectory use :meth:`StateModel.evaluate`.
+        (shape ``(n,)``); for a whole trajectory use :meth:`ch6.symbolic.StateModel.evaluate`.
 
     Raises
     ------
