@@ -202,3 +202,16 @@ def test_description_is_json_even_with_infinite_limits():
     d.add("int", "Integrator").connect("c", "sat").connect("sat", "int")
     text = json.dumps(d.describe(), allow_nan=False)
     assert '"upper_limit": "inf"' in text
+
+
+@pytest.mark.parametrize("expr, tex", [
+    ("97.3*u^3 + 4.2*u", r"$97.3\cdot u^{3} + 4.2\cdot u$"),
+    ("4500*u/sqrt(u^2 + 1)", r"$4500\cdot u/\sqrt{u^{2} + 1}$"),
+    ("((u - 0.3)^2 + 1^2)^(-0.5)", r"$((u - 0.3)^{2} + 1^{2})^{-0.5}$"),
+    ("u(1)*u(2)^(1/4)", r"$u_{1}\cdot u_{2}^{1/4}$"),
+])
+def test_fcn_expressions_are_drawn_as_math(expr, tex):
+    from matplotlib.mathtext import MathTextParser
+    from ch6._drawing import _math_expr
+    assert _math_expr(expr) == tex
+    MathTextParser("path").parse(tex)          # mathtext can typeset it

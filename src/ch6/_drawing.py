@@ -43,13 +43,46 @@ def _poly(c: Any) -> str:
     return text
 
 
+def _group(text: str, i: int) -> int:
+    """Index just past the bracket group that opens at ``text[i] == "("``."""
+    depth = 0
+    for j in range(i, len(text)):
+        depth += {"(": 1, ")": -1}.get(text[j], 0)
+        if depth == 0:
+            return j + 1
+    return len(text)
+
+
 def _math_expr(expr: str) -> str:
-    """A Simulink Fcn expression as mathtext: powers raised, products as dots."""
-    e = re.sub(r"\^\s*(\([^()]*\)|[\w.]+)", lambda m: "^{" + m.group(1).strip("()") + "}", expr)
-    e = re.sub(r"\bu\s*\(\s*(\d+)\s*\)", r"u_{\1}", e)
-    e = e.replace("*", r"\cdot ").replace("sqrt", r"\sqrt").replace("exp", r"\exp")
-    e = re.sub(r"\\sqrt\s*\(([^()]*)\)", r"\\sqrt{\1}", e)
-    return f"${e}$"
+    """A Simulink Fcn expression as mathtext: powers raised, roots drawn, products as dots."""
+    e = re.sub(r"\bu\s*\(\s*(\d+)\s*\)", r"u_{\1}", expr).replace(" ", "")
+    out, i = [], 0
+    while i < len(e):
+        if e.startswith("sqrt(", i):
+            j = _group(e, i + 4)
+            out.append(r"\sqrt{" + _math_expr(e[i + 5:j - 1]).strip("$") + "}")
+            i = j
+        elif e[i] == "^":
+            if i + 1 < len(e) and e[i + 1] == "(":
+                j = _group(e, i + 1)
+                inner = _math_expr(e[i + 2:j - 1]).strip("$")
+            else:
+                m = re.match(r"[-+]?[\w.]+", e[i + 1:])
+                j = i + 1 + (m.end() if m else 0)
+                inner = e[i + 1:j]
+            out.append("^{" + inner + "}")
+            i = j
+        elif e[i] == "*":
+            out.append(r"\cdot ")
+            i += 1
+        elif e[i] in "+-" and i > 0 and e[i - 1] not in "(^e":
+            out.append(f" {e[i]} ")
+            i += 1
+        else:
+            out.append(e[i])
+            i += 1
+    text = "".join(out).replace("exp(", r"\exp(")
+    return f"${text}$"
 
 
 def _glyph(b) -> tuple[str, str]:
