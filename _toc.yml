@@ -30,6 +30,7 @@ parts:
       - file: book/problems/p6_21_dual_disk_pulses
       - file: book/problems/p6_22_locomotive_cars
       - file: book/problems/p6_23_quarter_car_bump
+      - file: book/problems/p6_24_pneumatic_servo
       - file: book/problems/p6_25_room_heater
       - file: book/problems/p6_26_hydraulic_damper_incompressible
       - file: book/problems/p6_27_hydraulic_damper_compressible
