@@ -42,6 +42,7 @@ from urllib.parse import unquote, urldefrag, urlsplit
 ROOT = Path(__file__).resolve().parents[1]
 VIEWPORT = {"width": 1440, "height": 900}  # the theme's full content width: 89 columns of code
 SCREENSHOTS = ("book/intro.html", "book/problems/p6_03_mass_damper_pulse.html",
+               "book/problems/p6_27_hydraulic_damper_compressible.html", "book/solvers.html",
                "book/generated/claims.html", "book/generated/blocks.html",
                "book/generated/status.html", "book/reference.html")
 CHROMIUM_CANDIDATES = ("/usr/lib/chromium/chromium", "/usr/bin/chromium", "chromium",
