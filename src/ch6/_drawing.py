@@ -292,8 +292,18 @@ def draw_diagram(diagram, max_width: float = 7.5):
     for w in wires:
         fanout[(w.src, w.src_port)] = fanout.get((w.src, w.src_port), 0) + 1
 
+    # Fit the page by drawing at a smaller scale, fonts shrinking with the boxes (resizing
+    # the finished figure would shrink the boxes but not their text).
+    extent = max(g.right for g in geo.values()) - min(g.left for g in geo.values()) + 1.6
+    ipu = min(0.5, max_width / extent)
+    scale = ipu / 0.5
+
+    def F(points: float) -> float:
+        return max(5.0, points * scale)
+
     with schemdraw.Drawing(show=False, canvas="matplotlib") as d:
-        d.config(fontsize=10, lw=1.1, color="black", bgcolor="white", margin=0.15)
+        d.config(fontsize=F(10), lw=1.1 * max(scale, 0.7), color="black", bgcolor="white",
+                 margin=0.15, inches_per_unit=ipu)
         for g in geo.values():
             b = g.b
             inside, under = _glyph(b)
@@ -302,7 +312,7 @@ def draw_diagram(diagram, max_width: float = 7.5):
                 d += flow.Box(w=g.w, h=g.h).at((g.left, g.cy)).anchor("W").fill("white")
                 for k, s in enumerate(signs, start=1):
                     (px, py), (ux, _) = g.in_port(k)
-                    d += elm.Label().at((px - ux * 0.14, py)).label(f"${s}$", fontsize=9)
+                    d += elm.Label().at((px - ux * 0.14, py)).label(f"${s}$", fontsize=F(9))
             elif b.type == "Sum":
                 signs = b.params["signs"].replace("|", "")
                 el = dsp.Circle(radius=R_SUM).at((g.cx - R_SUM, g.cy)).fill("white")
@@ -311,7 +321,7 @@ def draw_diagram(diagram, max_width: float = 7.5):
                     _, (ux, uy) = g.in_port(k)
                     d += elm.Label().at((g.cx + 1.1 * ux * R_SUM - 0.26 * abs(uy),
                                          g.cy + 1.4 * uy * R_SUM + 0.2 * abs(ux))
-                                        ).label(f"${'+' if s == '+' else '-'}$", fontsize=10)
+                                        ).label(f"${'+' if s == '+' else '-'}$", fontsize=F(10))
             elif b.type == "Gain":
                 x0, x1 = (g.right, g.left) if g.flip else (g.left, g.right)
                 tri = elm.Element()
@@ -319,23 +329,24 @@ def draw_diagram(diagram, max_width: float = 7.5):
                     [(x0, g.cy + g.h / 2), (x1, g.cy), (x0, g.cy - g.h / 2)], fill="white"))
                 d += tri.at((0.0, 0.0)).theta(0)
                 d += elm.Label().at((g.cx - (0.15 if not g.flip else -0.15) * g.w, g.cy)).label(
-                    inside, fontsize=8)
+                    inside, fontsize=F(8))
             elif b.type in ("Mux", "Demux"):
                 d += flow.Box(w=g.w, h=g.h).at((g.left, g.cy)).anchor("W").fill("black")
             elif b.type in ("Inport", "Outport"):
-                d += flow.RoundBox(w=g.w, h=g.h).at((g.left, g.cy)).anchor("W").label(inside, fontsize=9)
+                d += flow.RoundBox(w=g.w, h=g.h).at((g.left, g.cy)).anchor("W").label(
+                    inside, fontsize=F(9))
             else:
                 box = flow.Box(w=g.w, h=g.h).at((g.left, g.cy)).anchor("W").fill("white")
                 if b.type == "Subsystem":
                     box = box.fill("#eef3fb")
-                d += box.label(inside, fontsize=10 if "frac" not in inside else 12)
+                d += box.label(inside, fontsize=F(10 if "frac" not in inside else 12))
             name_y = g.cy - g.h / 2 - 0.3
             if b.type not in ("Sum", "Mux", "Demux"):
-                d += elm.Label().at((g.cx, name_y)).label(b.name, fontsize=8, color="#555555")
+                d += elm.Label().at((g.cx, name_y)).label(b.name, fontsize=F(8), color="#555555")
             else:
                 name_y += 0.3
             if under:
-                d += elm.Label().at((g.cx, name_y - 0.36)).label(under, fontsize=8, color="#333333")
+                d += elm.Label().at((g.cx, name_y - 0.36)).label(under, fontsize=F(8), color="#333333")
 
         lane = 0
         over = 0
@@ -384,7 +395,7 @@ def draw_diagram(diagram, max_width: float = 7.5):
                 segs = [(a, c) for a, c in zip(pts[:-1], pts[1:]) if abs(a[1] - c[1]) < 1e-9]
                 if segs:
                     a, c = max(segs, key=lambda s: abs(s[1][0] - s[0][0]))
-                    d += elm.Label().at(((a[0] + c[0]) / 2, a[1] + 0.2)).label(w.label, fontsize=9,
+                    d += elm.Label().at(((a[0] + c[0]) / 2, a[1] + 0.2)).label(w.label, fontsize=F(9),
                                                                                 color="#1f3f7a")
         for key, x in taps.items():
             p, _ = geo[key[0]].out_port(key[1])
