@@ -53,9 +53,15 @@ def _group(text: str, i: int) -> int:
     return len(text)
 
 
+def _short_numbers(expr: str) -> str:
+    """Number literals with more than 6 significant digits shortened (for the picture;
+    the text listing keeps them in full)."""
+    return re.sub(r"(?<![\w.])\d+\.\d{5,}(?:e[-+]?\d+)?", lambda m: f"{float(m.group(0)):.6g}", expr)
+
+
 def _math_expr(expr: str) -> str:
     """A Simulink Fcn expression as mathtext: powers raised, roots drawn, products as dots."""
-    e = re.sub(r"\bu\s*\(\s*(\d+)\s*\)", r"u_{\1}", expr).replace(" ", "")
+    e = re.sub(r"\bu\s*\(\s*(\d+)\s*\)", r"u_{\1}", _short_numbers(expr)).replace(" ", "")
     out, i = [], 0
     while i < len(e):
         if e.startswith("sqrt(", i):
@@ -118,7 +124,9 @@ def _glyph(b) -> tuple[str, str]:
         return "Coulomb &\nviscous", f"offset ${_num(p['offset'])}$, gain ${_num(p['gain'])}$"
     if t == "Constant":
         v = p["value"]
-        return (f"${_num(v)}$" if np.ndim(v) == 0 else "const"), ""
+        if np.ndim(v) == 0:
+            return f"${_num(v)}$", ""
+        return "$[" + ",\\ ".join(_num(x) for x in np.ravel(v)) + "]$", ""
     if t == "Clock":
         return "Clock", ""
     if t == "Step":
