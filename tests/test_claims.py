@@ -59,3 +59,10 @@ def test_html_typesets_inline_math_and_escapes_the_rest():
     assert r"\(G(s) = 1/(2s^2 + 5s + 200)\)" in page and "$" not in page
     assert "&lt;ok&gt;" in page and "<ok>" not in page
     assert "$1/(2s^2 + 5s + 200)$" in str(c)        # the plain text keeps what was written
+
+
+def test_stated_whole_numbers_are_shown_in_full():
+    c = Claims("6.19")
+    c.number("J_c1", stated=14675760, computed=14675760.0, unit="kg·m²", atol=0.5, digits=0)
+    c.number("omega_1(0)", stated=1.6824, computed=1.682428, unit="rad/s", atol=5e-5)
+    assert [r["stated"] for r in c.records] == ["14675760 kg·m²", "1.6824 rad/s"]

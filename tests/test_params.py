@@ -18,3 +18,11 @@ def test_parameters():
         P.add("J", 1.0, "", "stated")
     with pytest.raises(AttributeError, match="no parameter"):
         P.missing
+
+
+def test_whole_numbers_are_shown_in_full_others_to_six_digits():
+    P = Parameters("6.19")
+    P.add("J", 14675760.0, "kg·m²", "stated")
+    P.add("x", 0.23809523809, "H", "derived")
+    P.add("top", float("inf"), "m", "assumed")
+    assert [p.value_text() for p in P] == ["14675760", "0.238095", "inf"]

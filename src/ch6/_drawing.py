@@ -136,7 +136,8 @@ def _glyph(b) -> tuple[str, str]:
         return "Pulse", (f"${_num(p['amplitude'])}$, $T = {_num(p['period'])}$ s, "
                          f"${_num(p['pulse_width'])}\\%$")
     if t == "Sine Wave":
-        extra = f" + {_num(p['bias'])}" if p["bias"] else ""
+        bias = float(p["bias"])
+        extra = f" {'-' if bias < 0 else '+'} {_num(abs(bias))}" if bias else ""
         ph = f" + {_num(p['phase'])}" if p["phase"] else ""
         return "Sine", f"${_num(p['amplitude'])}\\,\\sin({_num(p['frequency'])}t{ph}){extra}$"
     if t == "Ramp":

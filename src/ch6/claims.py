@@ -26,6 +26,14 @@ __all__ = ["Claim", "Claims", "ClaimError", "collect", "METADATA_KEY"]
 METADATA_KEY = "ch6.claims"
 
 
+def _number_text(x: float) -> str:
+    """A stated value as the text prints it: whole numbers in full (14675760), others
+    to 6 significant digits."""
+    if math.isfinite(x) and x == round(x) and abs(x) < 1e15:
+        return str(int(round(x)))
+    return f"{x:g}"
+
+
 class ClaimError(AssertionError):
     """Raised by :meth:`Claims.check` when a claim of the solutions does not hold."""
 
@@ -78,7 +86,7 @@ class Claims:
         ok = math.isfinite(computed_f) and abs(computed_f - stated_f) <= tol
         tol_text = f"± {tol:.3g}" + (f" ({rtol:.3g} rel.)" if rtol is not None and atol is None else "")
         sfx = f" {unit}" if unit else ""
-        self._items.append(Claim(self.problem, claim, f"{stated_f:g}{sfx}", f"{computed_f:.{digits}f}{sfx}",
+        self._items.append(Claim(self.problem, claim, f"{_number_text(stated_f)}{sfx}", f"{computed_f:.{digits}f}{sfx}",
                                  tol_text, bool(ok), "numeric"))
 
     def fact(self, claim: str, holds: bool, evidence: str, stated: str = "yes") -> None:

@@ -13,6 +13,7 @@ same object in its code, so the table is what runs.
 from __future__ import annotations
 
 import html
+import math
 from dataclasses import dataclass
 from typing import Any, Iterator
 
@@ -37,6 +38,8 @@ class Parameter:
     def value_text(self) -> str:
         v = self.value
         if isinstance(v, float):
+            if math.isfinite(v) and v == round(v) and abs(v) < 1e15:  # in full: 14675760
+                return str(int(round(v)))
             return f"{v:.6g}"
         return str(v)
 
