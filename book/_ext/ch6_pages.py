@@ -592,8 +592,8 @@ def status_page(problems: list[Problem], timings: dict[str, float] | None,
             + _table(["problem", "system", "time (s)", "claims hold", "all hold"], rows, "llrrc")
             + other_text
             + "\n\n## Environment\n\n"
-            "The packages of the environment that built this copy of the book (pinned in "
-            "`requirements/constraints.txt`).\n\n"
+            "The packages of the environment that built this copy of the book (the "
+            "project pins every one of them, so a rebuild uses the same versions).\n\n"
             + _table(["package", "version"], versions) + "\n")
 
 
