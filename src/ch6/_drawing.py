@@ -216,8 +216,8 @@ class _Geom:
         return self._side_ports(self.n_out, x)[k - 1], (d, 0.0)
 
 
-def _route(p, dp, q, dq, lane_y: float, tap_x: float | None, shift: float = 0.0
-           ) -> list[tuple[float, float]]:
+def _route(p, dp, q, dq, lane_y: float, tap_x: float | None, shift: float = 0.0,
+           in_x: float | None = None) -> list[tuple[float, float]]:
     """An orthogonal path from port p (leaving along dp) to port q (entering against dq)."""
     p1 = (p[0] + dp[0] * GAP, p[1] + dp[1] * GAP)
     q1 = (q[0] + dq[0] * GAP, q[1] + dq[1] * GAP)
@@ -236,9 +236,11 @@ def _route(p, dp, q, dq, lane_y: float, tap_x: float | None, shift: float = 0.0
     if dq[0] == dp[0]:                          # both ports face the same way: a U turn
         xm = max(p1[0], q1[0]) + shift if dp[0] > 0 else min(p1[0], q1[0]) - shift
         return [p, (xm, p[1]), (xm, q[1]), q]
-    # feedback: round below the blocks on its own lane
+    # feedback: round below the blocks on its own lane, and up on a vertical of its own
+    # (further out for a higher port, so that it crosses no other port's stub)
     x_out = tap_x if tap_x is not None else p1[0]
-    return [p, (x_out, p[1]), (x_out, lane_y), (q1[0], lane_y), (q1[0], q[1]), q]
+    x_in = q1[0] if in_x is None else in_x
+    return [p, (x_out, p[1]), (x_out, lane_y), (x_in, lane_y), (x_in, q[1]), q]
 
 
 def _hits(pts, blocks, pad: float = 0.08) -> bool:
@@ -379,7 +381,19 @@ def draw_diagram(diagram, max_width: float = 7.5):
                 n_u = uturns.get(w.dst, 0)
                 uturns[w.dst] = n_u + 1
                 shift = 0.22 * n_u
-            pts = _route(p, dp, q, dq, lane_y, tap_x, shift)
+            in_x = None
+            if dq[1] == 0 and gd.n_in > 1:
+                # spread the verticals into a multi-input block over the free space before
+                # it, the higher port's further out, so that none crosses another's stub
+                lo, hi = min(lane_y, q[1]), max(lane_y, q[1])
+                side = [g.right if dq[0] < 0 else g.left for g in geo.values()
+                        if g is not gd and g.cy - g.h / 2 < hi and g.cy + g.h / 2 > lo
+                        and (g.right < q[0] if dq[0] < 0 else g.left > q[0])]
+                edge = (max(side) if dq[0] < 0 else min(side)) if side else q[0] + dq[0] * 1.5
+                room = min(abs(q[0] - edge) - 0.15, 1.2)
+                frac = (gd.n_in - w.dst_port + 1) / (gd.n_in + 1)
+                in_x = q[0] + dq[0] * max(0.12, room * frac)
+            pts = _route(p, dp, q, dq, lane_y, tap_x, shift, in_x)
             others = [g for g in geo.values() if g.b.name not in (w.src, w.dst)]
             if _hits(pts, others) and dq[1] == 0:
                 # a block is in the way: go round above the blocks in between, or below
