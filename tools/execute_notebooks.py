@@ -2,15 +2,15 @@
 
 Usage: python tools/execute_notebooks.py [NOTEBOOK.ipynb ...]   (default: every notebook in book/)
 
-Each notebook runs with its own folder as the working directory; book/status.ipynb, which
-summarises the others, is re-executed last every time.
+Each notebook runs with its own folder as the working directory.
 
 The saved notebook depends only on its code and the package, so re-executing an unchanged
 notebook leaves it byte-identical (a clean ``git status``): no per-cell timestamps, no
 machine paths, no wall time and no Python version in the notebook (the same file on
 every interpreter), and consecutive stream outputs of the same
 name are merged into one (as nbval compares them). The wall time of each notebook goes to
-``_build/timings.json`` instead (see ``ch6_timings``), which the status page reads.
+``_build/timings.json`` instead (see ``ch6_timings``), which the book's generated status
+page reads.
 """
 
 from __future__ import annotations
@@ -71,14 +71,11 @@ def main(argv: list[str]) -> int:
     paths = [Path(p) for p in argv] or sorted((ROOT / "book").rglob("*.ipynb"))
     paths = [p.resolve() for p in paths
              if ".ipynb_checkpoints" not in p.parts and "_build" not in p.parts]
-    # The status page summarises the other notebooks: run it last, always.
-    status = (ROOT / "book" / "status.ipynb").resolve()
-    paths = [p for p in paths if p != status] + ([status] if status.exists() else [])
     for p in paths:
         s = execute(p)
         inside = ROOT in p.parents
         if inside:
-            record_timings({p: s})  # at once: the status page (last) reads them
+            record_timings({p: s})  # at once, so an interrupted run keeps what it measured
         print(f"{s:6.1f} s  {p.relative_to(ROOT) if inside else p}")
     return 0
 

@@ -520,20 +520,24 @@ def blocks_page(problems: list[Problem]) -> str:
             "notebooks when the book is built: the blocks from each problem's block "
             "diagram, the commands from its MATLAB code.\n\n"
             "(blocks-index-simulink)=\n## Simulink blocks\n\n")
-    if brows:
-        text += (f"{len(brows)} block types in the diagrams of {with_diagram} "
-                 f"problem{'s' if with_diagram != 1 else ''}.\n\n"
-                 + _table(["Simulink block", "Python twin", "used in"], brows) + "\n\n")
-    else:
-        text += "No problem notebook stores a block diagram yet.\n\n"
+    text += _listing(brows, "block types", "diagrams", with_diagram,
+                     ["Simulink block", "Python twin", "used in"],
+                     "No problem notebook stores a block diagram yet.") + "\n\n"
     text += "(blocks-index-matlab)=\n## MATLAB commands\n\n"
-    if crows:
-        text += (f"{len(crows)} commands in the MATLAB code of {with_matlab} "
-                 f"problem{'s' if with_matlab != 1 else ''}.\n\n"
-                 + _table(["MATLAB", "Python twin", "used in"], crows) + "\n")
-    else:
-        text += "No problem notebook shows MATLAB code.\n"
+    text += _listing(crows, "commands", "MATLAB code", with_matlab,
+                     ["MATLAB", "Python twin", "used in"],
+                     "No problem notebook shows MATLAB code.") + "\n"
     return text
+
+
+def _listing(rows: list, kind: str, source: str, n_problems: int, head: list[str],
+             empty: str) -> str:
+    """A count line and a table of ``rows``, or ``empty`` when there are none."""
+    if not rows:
+        return empty
+    plural = "s" if n_problems != 1 else ""
+    return (f"{len(rows)} {kind} in the {source} of {n_problems} problem{plural}.\n\n"
+            + _table(head, rows))
 
 
 STATUS_PACKAGES = ("ch6", "numpy", "scipy", "sympy", "matplotlib", "schemdraw",

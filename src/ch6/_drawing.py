@@ -372,8 +372,7 @@ def draw_diagram(diagram, max_width: float = 7.5):
             if fanout[key] > 1:
                 tap_x = taps.setdefault(key, p[0] + dp[0] * GAP)
             forward = dq[0] == -dp[0] and dp[0] * ((q[0] + dq[0] * GAP) - (p[0] + dp[0] * GAP)) >= 0
-            lane_y = bottom - 0.45 * lane - (0.35 if any(geo[x.name].cy - geo[x.name].h / 2 - 0.9 < bottom
-                                                          for x in blocks) else 0)
+            lane_y = bottom - 0.35 - 0.45 * lane      # below every block's labels
             if not forward and dq[1] == 0 and dq[0] != dp[0]:
                 lane += 1
             shift = 0.0
