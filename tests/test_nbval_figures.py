@@ -1,10 +1,12 @@
-"""The nbval run compares figures and ch6 metadata (tools/nbval_ch6.py), and
-``make execute`` saves byte-stable notebooks (tools/execute_notebooks.py).
+"""The nbval run compares numbers as numbers, figures and ch6 metadata
+(tools/nbval_ch6.py), and ``make execute`` saves byte-stable notebooks
+(tools/execute_notebooks.py).
 
 Issue 6, items 1 and 3. The end-to-end test builds a tiny notebook that imports ch6 and
 draws figures, saves it with the execute tool (twice: the bytes must not change), makes a
 mutated copy (an edited figure, broken PNG bytes, two figures swapped, a figure deleted,
-claims metadata changed) and runs ``pytest --nbval`` on both copies in a subprocess under
+claims metadata changed, a printed and a glued number moved by 1e-4 of their size, a
+word changed, a table's last digit flipped) and runs ``pytest --nbval`` on both copies in a subprocess under
 pytest-xdist (``-n 2 --dist loadfile``): the unchanged copy must pass and every mutated
 cell must fail.
 """
@@ -161,10 +163,16 @@ CELLS = [
                    "np.abs(np.linspace(-1, 1, 40))")],
     'c = Claims("6.0")\nc.number("one", stated=1, computed=1.0, atol=0.1, source="text")\ndisplay(c)',
     "for i in range(3):\n    print(i, flush=True)\n    time.sleep(0.05)",
+    'print(f"P1 = {7991062.803:,.3f} Pa after {1.0:.2f} s")',
+    'print(f"speed {24.44:.2f} m/s")',
+    'from ch6.prose import glue\nglue("split", 2223.819329)',
+    'from ch6.tables import Table\ndisplay(Table(["h (s)", "t (s)"], [["0.01", "80.49"]]))',
 ]
-# cell index -> how the mutant breaks it (cells 0 and 7 are left alone: they must pass)
+# cell index -> how the mutant breaks it (cells 0, 7 and 11 must pass: 11's mutant only
+# flips the last printed digit, which is within the tolerance)
 MUTATIONS = {1: "edited pixels", 2: "broken bytes", 3: "swapped with 4", 4: "swapped with 3",
-             5: "figure deleted", 6: "claims metadata edited"}
+             5: "figure deleted", 6: "claims metadata edited", 8: "a number moved by 1e-4",
+             9: "a word changed", 10: "a glued number moved by 1e-4"}
 
 
 def _mutant(nb: dict) -> dict:
@@ -177,7 +185,17 @@ def _mutant(nb: dict) -> dict:
         png[4]["data"]["image/png"], png[3]["data"]["image/png"])
     del png[5]["data"]["image/png"]          # published as "<Figure size ...>" only
     claims = next(o for o in out[6] if "ch6.claims" in o.get("metadata", {}))
-    claims["metadata"]["ch6.claims"]["claims"][0]["computed"] = "1.0001"
+    claims["metadata"]["ch6.claims"]["claims"][0]["computed"] = "1.0100"
+    printed = out[8][0]
+    printed["text"] = "".join(printed["text"]).replace("7,991,062.803", "7,991,861.909")
+    word = out[9][0]
+    word["text"] = "".join(word["text"]).replace("speed", "speeds")
+    record = next(o for o in out[10] if "scrapbook" in o.get("metadata", {}))
+    (key,) = record["data"]
+    record["data"][key] = repr(2223.819329 * (1 + 1e-4))
+    for data in (o["data"] for o in out[11] if "data" in o):
+        for kind in ("text/plain", "text/html"):
+            data[kind] = "".join(data[kind]).replace("80.49", "80.50")
     return nb
 
 
@@ -221,6 +239,7 @@ def test_execute_is_byte_stable_and_nbval_catches_every_mutation(tmp_path):
     assert run.returncode == 1, log
     assert {n for n in passed if n.startswith("reference")} == {
         f"reference::Cell {i}" for i in range(len(CELLS))}, log
+    assert "mutant::Cell 11" in passed, log  # a last-digit flip in a table passes
     assert set(failed) == {f"mutant::Cell {i}" for i in MUTATIONS}, (failed.keys(), log)
     assert "pictures differ" in failed["mutant::Cell 1"]
     assert "not a valid PNG" in failed["mutant::Cell 2"] or \
@@ -230,6 +249,11 @@ def test_execute_is_byte_stable_and_nbval_catches_every_mutation(tmp_path):
             "size differs" in failed[f"mutant::Cell {i}"]
     assert "has 0 figure(s)" in failed["mutant::Cell 5"]
     assert "'ch6.claims' differs" in failed["mutant::Cell 6"]
+    assert "numbers beyond the tolerance" in failed["mutant::Cell 8"]
+    # (the mutant's stored value "became" the fresh run's)
+    assert "7,991,861.909 became 7,991,062.803" in failed["mutant::Cell 8"]
+    assert "speeds" in failed["mutant::Cell 9"]
+    assert "became 2223.819329" in failed["mutant::Cell 10"]
     # ... and the run says in one line what to do about the mutated notebook
     assert "re-execute it with `make execute NB=" in run.stdout and \
         "git checkout -- " in run.stdout and "mutant.ipynb" in run.stdout, log

@@ -43,7 +43,9 @@ def normalise_streams(outputs: list) -> list:
     return merged
 
 
-def execute(path: Path) -> float:
+def execute(path: Path, dest: Path | None = None) -> float:
+    """Run the notebook at ``path`` in a fresh kernel (its folder as the working
+    directory) and save it with its outputs to ``dest`` (default: in place)."""
     nb = nbformat.read(path, as_version=4)
     client = NotebookClient(nb, timeout=300, kernel_name="python3", record_timing=False,
                             resources={"metadata": {"path": str(path.parent)}})
@@ -63,7 +65,7 @@ def execute(path: Path) -> float:
             for out in cell.outputs:
                 if out.get("output_type") == "error" or out.get("name") == "stderr":
                     raise RuntimeError(f"{path}: a cell wrote an error or to stderr:\n{out}")
-    nbformat.write(nb, path)
+    nbformat.write(nb, dest or path)
     return seconds
 
 

@@ -1,9 +1,21 @@
-"""pytest plugin for the book's nbval run: figures and ch6 metadata are compared too.
+"""pytest plugin for the book's nbval run: numbers compared as numbers, figures and ch6
+metadata compared too.
 
-nbval compares a fresh run's outputs with the stored ones, but it skips ``image/png``
-(unless nbdime is used) and every output's ``metadata``. This plugin (loaded by the root
-``conftest.py``; elsewhere ``-p nbval_ch6`` with ``tools/`` on ``sys.path``) extends
-nbval's comparison of each cell:
+nbval compares a fresh run's outputs with the stored ones character by character, and it
+skips ``image/png`` (unless nbdime is used) and every output's ``metadata``. This plugin
+(loaded by the root ``conftest.py``; elsewhere ``-p nbval_ch6`` with ``tools/`` on
+``sys.path``) changes nbval's comparison of each cell:
+
+* **Numbers.** In every text an output stores (stdout, ``text/plain``, ``text/html``
+  tables, ``text/latex``, SVG, glue records, the ch6 metadata) each number is compared
+  with its fresh value as a number (:func:`compare_text`): it passes when the two differ
+  by at most ``RELATIVE_TOLERANCE`` of their size or by one unit in the last digit either
+  one prints, whichever is larger (80.49 against 80.50 passes, against 80.60 fails). The
+  text around the numbers must be identical. The last digits of a float differ between
+  machines (BLAS kernels, numpy's SIMD paths), so a character-by-character comparison
+  would fail on a machine other than the one that stored the notebook; a number that
+  moves by more than this is not reproducible and must not be printed at that precision
+  (``tools/check_portable.py`` finds such numbers).
 
 * **Figures.** The ``image/png`` outputs of the cell are compared in order: a stored figure
   that is missing, extra, edited or swapped with another fails the cell. Identical bytes
@@ -25,10 +37,13 @@ cells in order), since every worker loads it.
 from __future__ import annotations
 
 import base64
+import copy
 import io
 import json
+import re
 import time
 from collections import defaultdict
+from decimal import Decimal, InvalidOperation
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +51,9 @@ import pytest
 
 from ch6_timings import ROOT, record_timings
 
+#: A stored number passes if the fresh one is within this fraction of its size (or within
+#: one unit of the last printed digit, if that is larger): see :func:`compare_numbers`.
+RELATIVE_TOLERANCE = 1e-6
 #: Output-metadata keys that must match the stored notebook (nbval skips all metadata).
 #: "scrapbook" is the name under which ch6.prose.glue stores a number for the prose.
 METADATA_KEYS = ("ch6.claims", "ch6.diagram", "ch6.parameters", "scrapbook")
@@ -88,6 +106,111 @@ def compare_png(stored, computed) -> str | None:
     return None
 
 
+# --- numbers in text ------------------------------------------------------------------------
+
+#: A number as printed: optional sign (ASCII or U+2212), digits with optional thousands
+#: commas, optional decimals and exponent. It must not touch a letter, digit, "_" or "."
+#: on either side, so names such as ``x1``, ``p6_27`` or ``12px`` stay text.
+NUMBER = re.compile(
+    r"(?<![\w.])[-+\u2212]?"
+    r"(?:(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d*)?|\.\d+)"
+    r"(?:[eE][-+]?\d+)?"
+    r"(?![\w])")
+
+
+def _decimal(token: str) -> Decimal:
+    return Decimal(token.replace(",", "").replace("\u2212", "-"))
+
+
+def compare_numbers(stored: str, computed: str) -> str | None:
+    """None if two printed numbers agree, else why not.
+
+    They agree if they differ by at most ``RELATIVE_TOLERANCE`` times the larger of the
+    two, or by at most one unit in the last digit that either one prints (``80.49``:
+    0.01; ``1.2e-08``: 1e-09; ``650``: 1), whichever is larger. Decimal arithmetic, so
+    the unit itself is exact.
+
+    >>> compare_numbers("80.49", "80.50") is None, compare_numbers("80.49", "80.60")
+    (True, '80.49 became 80.60 (a difference of 0.11; tolerance 0.01)')
+    >>> compare_numbers("6.330959898e-08", "6.330959967e-08") is None
+    True
+    """
+    try:
+        a, b = _decimal(stored), _decimal(computed)
+    except InvalidOperation:  # pragma: no cover - NUMBER only matches valid numbers
+        return None if stored == computed else f"{stored} became {computed}"
+    unit = max(Decimal(1).scaleb(a.as_tuple().exponent),
+               Decimal(1).scaleb(b.as_tuple().exponent))
+    tol = max(Decimal(repr(RELATIVE_TOLERANCE)) * max(abs(a), abs(b)), unit)
+    diff = abs(a - b)
+    if diff <= tol:
+        return None
+    return (f"{stored} became {computed} (a difference of {float(diff):.3g}; "
+            f"tolerance {float(tol):.3g})")
+
+
+def compare_text(stored: str, computed: str) -> list[str] | None:
+    """Compare two texts with their numbers as numbers (see :func:`compare_numbers`).
+
+    Returns None if the text between the numbers differs (the caller reports the texts
+    themselves), else the list of numbers that differ beyond the tolerance (empty: the
+    texts agree).
+
+    >>> compare_text("err 1.25 m in 3 s", "err 1.26 m in 3 s")
+    []
+    >>> compare_text("err 1.25 m", "err 1.25 mm") is None
+    True
+    >>> compare_text("P = 7,991,062.803 Pa", "P = 7,991,080.000 Pa")
+    ['7,991,062.803 became 7,991,080.000 (a difference of 17.2; tolerance 7.99)']
+    """
+    if stored == computed:
+        return []
+    old, new = NUMBER.split(stored), NUMBER.split(computed)
+    old_nums, new_nums = NUMBER.findall(stored), NUMBER.findall(computed)
+    if old != new or len(old_nums) != len(new_nums):
+        return None
+    return [why for a, b in zip(old_nums, new_nums) if (why := compare_numbers(a, b))]
+
+
+def _joined(value):
+    return "".join(value) if isinstance(value, list) else value
+
+
+def harmonise(computed: list, stored: list) -> tuple[list, list[str]]:
+    """The computed outputs with every text that agrees with the stored one as numbers
+    replaced by the stored text (so nbval's exact comparison then passes it), and the
+    numbers that differ beyond the tolerance (for the failure message).
+
+    Images are left to :func:`compare_extras`; outputs are paired in order, and nothing is
+    replaced where the number or kinds of outputs differ (nbval then reports that).
+    """
+    if len(computed) != len(stored):
+        return computed, []
+    out, problems = [], []
+    for new, ref in zip(computed, stored):
+        new = copy.deepcopy(new)
+        if new.get("output_type") != ref.get("output_type"):
+            out.append(new)
+            continue
+        fields = []
+        if new.get("output_type") == "stream" and new.get("name") == ref.get("name"):
+            fields.append((new, ref, "text", new.get("name")))
+        for key in set(new.get("data", {})) & set(ref.get("data", {})):
+            if not key.startswith("image/") or key == "image/svg+xml":
+                fields.append((new["data"], ref["data"], key, key))
+        for target, source, key, label in fields:
+            a, b = _joined(source[key]), _joined(target[key])
+            if not (isinstance(a, str) and isinstance(b, str)):
+                continue
+            found = compare_text(a, b)
+            if found == []:
+                target[key] = source[key]
+            elif found:
+                problems.extend(f"{label}: {why}" for why in found)
+        out.append(new)
+    return out, problems
+
+
 def _canonical(value) -> str:
     return json.dumps(value, sort_keys=True, ensure_ascii=False, default=str)
 
@@ -110,7 +233,8 @@ def compare_extras(computed: list, stored: list) -> list[str]:
                   if key in (o.get("metadata") or {})]
         ref_md = [_canonical(o["metadata"][key]) for o in stored
                   if key in (o.get("metadata") or {})]
-        if new_md != ref_md:
+        if len(new_md) != len(ref_md) or any(
+                compare_text(r, n) != [] for r, n in zip(ref_md, new_md)):
             problems.append(f"output metadata {key!r} differs from the stored notebook:\n"
                             f"  stored:   {_short(ref_md)}\n  computed: {_short(new_md)}")
     return problems
@@ -131,7 +255,13 @@ def _patch_nbval() -> None:
     original = IPyNbCell.compare_outputs
 
     def compare_outputs(self, test, ref, skip_compare=None):
+        test, numbers = harmonise(test, ref)
         if not original(self, test, ref, skip_compare):
+            if numbers:
+                self.comparison_traceback.append(
+                    "numbers beyond the tolerance (relative "
+                    f"{RELATIVE_TOLERANCE:g}, or one unit in the last printed digit):")
+                self.comparison_traceback.extend(f"  {n}" for n in numbers)
             return False
         problems = compare_extras(test, ref)
         if problems:
