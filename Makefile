@@ -8,7 +8,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: help env book pdf print-tex-packages test unit nbval execute bench clean lock lab check-site
+.PHONY: help env book pdf print-tex-packages test unit nbval execute portable bench clean lock lab check-site
 
 # make pdf needs these programs, from Debian's TeX Live and friends (.ci/run installs them).
 TEX_TOOLS    := xelatex latexmk rsvg-convert pdftotext pdfinfo
@@ -22,6 +22,7 @@ help:
 	@echo "make pdf      the whole book as one PDF (_build/latex/ch6-book.pdf), checked"
 	@echo "make check-site  check the built book in headless Chromium (every page)"
 	@echo "make execute  re-execute the notebooks in place, each in a fresh kernel"
+	@echo "make portable stored numbers that would not hold on another CPU (NB=... for some)"
 	@echo "make lab      open the problem notebooks in JupyterLab (kernel: this environment)"
 	@echo "make bench    ODE4 against a bare numpy RK4 loop; ODE1BE, ODE14X against ODE4"
 	@echo "make clean    remove _build/ and caches"
@@ -86,6 +87,11 @@ execute: $(STAMP)
 lab: $(STAMP)
 	$(BIN)/jupyter lab --ip=127.0.0.1 --notebook-dir=. --LabApp.default_url=/lab/tree/book/problems \
 	  $(if $(filter 0,$(shell id -u)),--allow-root,)
+
+# Every notebook run twice side by side, on this machine's arithmetic and on a generic one
+# (OpenBLAS Prescott kernel, numpy without dispatched SIMD): lists fragile stored numbers.
+portable: $(STAMP)
+	$(BIN)/python tools/check_portable.py $(NB)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_ode4.py

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -259,3 +260,83 @@ def test_parameters_and_the_texts_numbers_may_be_typed(tmp_path, reference):
     nb["metadata"]["ch6"]["text_numbers"] = []
     assert len(nc.typed_number_problems(_write(tmp_path, nb))) == \
         len(nc.typed_number_problems(_write(tmp_path, reference))) + 2
+
+
+# --- glued numbers: the prose shows no digit the stored value does not have (issue 21) ----
+
+_GLUE_ROLE = re.compile(r"\{glue:text\}`(?:(?P<doc>[^`:]+\.ipynb)::)?(?P<key>[\w-]+)"
+                        r":(?P<fmt>[^`]*)`")
+
+
+def _significant(text: str) -> int:
+    """Significant digits of a number as printed ("0.5000" 4, "8,509" 4, "6.5e+02" 2;
+    "650" 2: trailing zeros of a number without a decimal point are not significant)."""
+    mantissa = re.split(r"[eE]", text.strip().lstrip("+-\u2212"))[0]
+    digits = re.sub(r"\D", "", mantissa).lstrip("0")
+    return len(digits if "." in mantissa else digits.rstrip("0"))
+
+
+def glued_texts(path: Path) -> dict[str, str]:
+    """name -> the stored text of every number glued in a notebook."""
+    found = {}
+    for _, out in nc._outputs(nc._load(path)):
+        meta = (out.get("metadata") or {}).get("scrapbook")
+        if meta:
+            found[meta["name"]] = nc._text(out["data"][meta["mime_prefix"] + "text/plain"])
+    return found
+
+
+def glue_precision_problems(path: Path) -> list[str]:
+    """Every ``{glue:text}`` whose format shows more significant digits than the glued
+    value stores (the prose would print digits that were rounded away)."""
+    from myst_nb.core.variables import format_plain_text
+
+    cache: dict[Path, dict[str, str]] = {}
+    problems = []
+    for where, text in nc.prose_of(path):
+        for m in _GLUE_ROLE.finditer(text):
+            source = (path.parent / m["doc"]).resolve() if m["doc"] else path
+            if source not in cache:
+                cache[source] = glued_texts(source) if source.suffix == ".ipynb" else {}
+            stored = cache[source].get(m["key"])
+            if stored is None:
+                problems.append(f"{where}: {m[0]} names nothing glued in {source.name}")
+                continue
+            if re.fullmatch(r"[-+]?\d+", stored) or stored.startswith(("'", '"')):
+                continue  # an int is exact; a string is shown as it is
+            shown = format_plain_text(stored, m["fmt"]).rstrip("%")
+            if _significant(shown) > _significant(stored):
+                problems.append(
+                    f"{where}: {m[0]} shows {shown!r} ({_significant(shown)} significant "
+                    f"digits) of a value stored as {stored!r} ({_significant(stored)}): "
+                    "glue it with more digits (significant=) if they hold on every "
+                    "machine (tools/check_portable.py), or show fewer")
+    return problems
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS + PAGES, ids=_id)
+def test_prose_shows_only_digits_the_glued_value_has(path):
+    problems = glue_precision_problems(path)
+    assert not problems, f"{_id(path)}:\n" + "\n".join(problems)
+
+
+def test_glue_precision_check_can_fail(tmp_path):
+    nb = nc._load(REFERENCE)
+    prefix = "application/papermill.record/"
+    nb["cells"] += [
+        {"cell_type": "code", "metadata": {}, "execution_count": None, "source": "",
+         "outputs": [{"output_type": "display_data",
+                      "data": {prefix + "text/plain": "6.5e+02"},   # 2 significant digits
+                      "metadata": {"scrapbook": {"name": "rate", "mime_prefix": prefix}}}]},
+        {"cell_type": "markdown", "metadata": {},
+         "source": "About {glue:text}`rate:.1f` per second, or {glue:text}`rate:.2g`, "
+                   "or {glue:text}`gone:.1f`."}]
+    broken = tmp_path / REFERENCE.name
+    broken.write_text(json.dumps(nb), encoding="utf-8")
+    problems = [p for p in glue_precision_problems(broken) if "`rate:" in p or "`gone:" in p]
+    assert len(problems) == 2, problems   # rate:.2g shows the two digits it has: fine
+    assert "'650.0' (4 significant digits)" in problems[0] and "show fewer" in problems[0]
+    assert "names nothing glued" in problems[1]
+    assert _significant("0.5000") == 4 and _significant("8,509") == 4
+    assert _significant("-1.20e-05") == 3 and _significant("0.0000") == 0
+    assert _significant("650") == 2 and _significant("7,991,062") == 7

@@ -1,6 +1,6 @@
 """Find stored numbers that would not hold on another machine (for developers).
 
-Usage: python tools/check_portable.py [--keep DIR] [NOTEBOOK.ipynb ...]
+Usage: python tools/check_portable.py [--keep DIR [--reuse]] [NOTEBOOK.ipynb ...]
        (default: every notebook in book/; make portable)
 
 nbval compares every number a notebook stored with a fresh run's, within
@@ -100,7 +100,13 @@ def execute_into(folder: Path, paths: list[Path]) -> None:
     for path in paths:
         out = folder / path.relative_to(ROOT)
         out.parent.mkdir(parents=True, exist_ok=True)
-        seconds = execute_notebooks.execute(path, out)
+        out.unlink(missing_ok=True)
+        try:
+            seconds = execute_notebooks.execute(path, out)
+        except Exception as exc:  # the comparison reports the notebook as not run
+            print(f"  [{folder.name}] FAILED  {path.relative_to(ROOT)}: "
+                  f"{type(exc).__name__}: {str(exc)[-300:]}", flush=True)
+            continue
         print(f"  [{folder.name}] {seconds:5.1f} s  {path.relative_to(ROOT)}", flush=True)
 
 
@@ -163,6 +169,8 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("notebooks", nargs="*", type=Path)
     parser.add_argument("--keep", type=Path, help="keep the executed copies in this folder")
+    parser.add_argument("--reuse", action="store_true",
+                        help="compare the copies already in --keep DIR, run nothing")
     parser.add_argument("--execute-into", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     paths = [p.resolve() for p in args.notebooks] or sorted(
@@ -179,21 +187,27 @@ def main(argv: list[str]) -> int:
         extra = {k: env[k] for k in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")
                  if k in env}
         print(f"  {name}: {extra or 'this machine as it is'}")
-    start = time.perf_counter()
-    children = {name: subprocess.Popen(
-        [sys.executable, __file__, "--execute-into", str(work / name), *map(str, paths)],
-        env=env, cwd=ROOT) for name, env in envs.items()}
-    failed = [name for name, child in children.items() if child.wait() != 0]
-    if failed:
-        print(f"check_portable: the {' and '.join(failed)} run failed (see above)")
-        return 2
-    print(f"check_portable: both runs done in {time.perf_counter() - start:.0f} s")
+    if not (args.reuse and args.keep):
+        start = time.perf_counter()
+        children = {name: subprocess.Popen(
+            [sys.executable, __file__, "--execute-into", str(work / name), *map(str, paths)],
+            env=env, cwd=ROOT) for name, env in envs.items()}
+        failed = [name for name, child in children.items() if child.wait() != 0]
+        if failed:
+            print(f"check_portable: the {' and '.join(failed)} run failed (see above)")
+            return 2
+        print(f"check_portable: both runs done in {time.perf_counter() - start:.0f} s")
 
     pairs = [("default", "generic"), ("stored", "default"), ("stored", "generic")]
     total = 0
     for path in paths:
         rel = path.relative_to(ROOT)
         copies = {"stored": path, **{name: work / name / rel for name in envs}}
+        missing = [name for name, copy in copies.items() if not copy.exists()]
+        if missing:
+            total += 1
+            print(f"{rel}: no {' and no '.join(missing)} run (it failed: see above)")
+            continue
         for a, b in pairs:
             for cell, why in compare_notebooks(copies[a], copies[b]):
                 total += 1

@@ -9,10 +9,16 @@ claims of another page shows it with a format::
 
     The split locks at {glue:text}`split:,.0f` Pa.      <- in a Markdown cell
 
-The stored value is a plain Python number rounded to ``significant`` digits (10 by
-default), so re-running on another CPU, where the last bits of a float may differ,
-stores the same text and nbval's comparison of outputs holds. Nothing is displayed in
-the page (myst-nb's ``display=False``).
+The stored text is the number to ``significant`` digits, trailing zeros kept
+(``glue("rate", 652.3, significant=2)`` stores ``6.5e+02``): the precision the quantity
+has, not a blanket one. The default, 7, is what the book's comparison of stored outputs
+holds a number to (a relative 1e-6, ``tools/nbval_ch6.py``); give fewer digits for a
+quantity that round-off moves more (an error against a reference, a count of chatter
+sign changes, anything downstream of an adaptive solver) and more only for one that
+holds them on every machine (``tools/check_portable.py`` tells). The comparison allows
+one unit in the last stored digit, so a value next to a rounding boundary still passes
+on another CPU. A test checks that no prose format shows more digits than the value
+stores. Nothing is displayed in the page (myst-nb's ``display=False``).
 
 Another page quotes it as ``{glue:text}`problems/p6_27_....ipynb::split:,.0f```
 (myst-nb's ``path::key``).
@@ -24,20 +30,41 @@ import math
 import numbers
 from typing import Any
 
-__all__ = ["glue", "GLUE_PREFIX", "glued_value"]
+__all__ = ["glue", "GLUE_PREFIX", "SIGNIFICANT", "glued_text", "glued_value"]
 
 #: The MIME prefix myst-nb gives an output glued with ``display=False``.
 GLUE_PREFIX = "application/papermill.record/"
 
+#: The significant digits :func:`glue` stores by default.
+SIGNIFICANT = 7
 
-def glued_value(value: Any, significant: int = 10) -> int | float | str:
+
+def glued_text(value: Any, significant: int = SIGNIFICANT) -> str:
+    """The text :func:`glue` stores: an ``int`` in full, a ``float`` to ``significant``
+    digits with its trailing zeros (so the text says its precision), a ``str`` quoted.
+    myst-nb reads it back with :func:`ast.literal_eval` before applying the prose's
+    format.
+
+    >>> import numpy as np
+    >>> glued_text(2 / 3), glued_text(0.5), glued_text(652.3, significant=2)
+    ('0.6666667', '0.5000000', '6.5e+02')
+    >>> glued_text(np.int64(25000)), glued_text(np.float64(7987596.049), significant=10)
+    ('25000', '7987596.049')
+    """
+    stored = glued_value(value, significant)
+    if isinstance(stored, float):
+        return f"{stored:#.{significant}g}"
+    return repr(stored)
+
+
+def glued_value(value: Any, significant: int = SIGNIFICANT) -> int | float | str:
     """The value :func:`glue` stores: a Python ``int``, a ``float`` rounded to
     ``significant`` digits, or a ``str`` as it is.
 
     >>> import numpy as np
     >>> glued_value(2 / 3)
-    0.6666666667
-    >>> glued_value(np.int64(25000)), glued_value(np.float64(7987596.049))
+    0.6666667
+    >>> glued_value(np.int64(25000)), glued_value(np.float64(7987596.049), 10)
     (25000, 7987596.049)
     """
     if isinstance(value, str):
@@ -56,12 +83,12 @@ def glued_value(value: Any, significant: int = 10) -> int | float | str:
     return float(f"{x:.{significant}g}")
 
 
-def glue(name: str, value: Any, *, significant: int = 10) -> None:
+def glue(name: str, value: Any, *, significant: int = SIGNIFICANT) -> None:
     """Store ``value`` under ``name`` for ``{glue:text}`name:<format>``` in the prose.
 
     The output has the form myst-nb's ``glue(name, value, display=False)`` writes (a
     ``text/plain`` under its record prefix and the ``scrapbook`` metadata), with the
-    value made stable by :func:`glued_value`.
+    value to its precision by :func:`glued_text`.
     """
     if not (isinstance(name, str) and name and name.replace("_", "").replace("-", "")
             .isalnum()):
@@ -69,6 +96,5 @@ def glue(name: str, value: Any, *, significant: int = 10) -> None:
                          "(it is written in the prose as {glue:text}`name:.3f`)")
     from IPython.display import display
 
-    stored = glued_value(value, significant)
-    display({GLUE_PREFIX + "text/plain": repr(stored)}, raw=True,
+    display({GLUE_PREFIX + "text/plain": glued_text(value, significant)}, raw=True,
             metadata={"scrapbook": {"name": name, "mime_prefix": GLUE_PREFIX}})
