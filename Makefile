@@ -8,7 +8,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: help env book pdf print-tex-packages test unit nbval execute bench clean lock lab check-site
+.PHONY: help env book pdf print-tex-packages test unit lint nbval execute bench clean lock lab check-site
 
 # make pdf needs these programs, from Debian's TeX Live and friends (.ci/run installs them).
 TEX_TOOLS    := xelatex latexmk rsvg-convert pdftotext pdfinfo
@@ -17,7 +17,8 @@ TEX_PACKAGES := latexmk texlive-xetex texlive-latex-extra texlive-fonts-recommen
 
 help:
 	@echo "make book     build the HTML book into _build/html (warnings are errors)"
-	@echo "make test     unit tests + nbval (strict) over every notebook + the book build"
+	@echo "make lint     ruff check . (the line length and rules of pyproject.toml)"
+	@echo "make test     lint + unit tests + nbval (strict) over every notebook + the book build"
 	@echo "              (in parallel: JOBS=auto workers; JOBS=0 runs serially)"
 	@echo "make pdf      the whole book as one PDF (_build/latex/ch6-book.pdf), checked"
 	@echo "make check-site  check the built book in headless Chromium (every page)"
@@ -55,7 +56,11 @@ unit: $(STAMP)
 nbval: $(STAMP)
 	$(BIN)/python -m pytest book -n $(JOBS)
 
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
 test: $(STAMP)
+	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -n $(JOBS)
 	$(MAKE) book
 	$(MAKE) pdf

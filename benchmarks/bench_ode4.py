@@ -78,8 +78,8 @@ def main() -> None:
     args = ap.parse_args()
     print(f"python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}; "
           f"best of {args.repeats} interleaved runs")
-    print(f"{'right-hand side':38s} {'steps':>7s} {'bare loop':>10s} {'solve_ivp':>10s} {'ratio':>6s} "
-          f"{'max |dy|':>9s}  mode")
+    print(f"{'right-hand side':38s} {'steps':>7s} {'bare loop':>10s} {'solve_ivp':>10s} "
+          f"{'ratio':>6s} {'max |dy|':>9s}  mode")
     for name, f, span, y0, dt in CASES:
         t_ref, y_ref = bare_rk4(f, span[0], span[1], y0, dt)
         runs = {
@@ -91,12 +91,16 @@ def main() -> None:
             diff = np.max(np.abs(sol.y - y_ref))
             times = {"bare": float("inf"), "ivp": float("inf")}
             for _ in range(args.repeats):  # alternate, so both see the same machine load
-                times["bare"] = min(times["bare"], best_of(lambda: bare_rk4(f, span[0], span[1], y0, dt), 1))
-                times["ivp"] = min(times["ivp"], best_of(lambda: solve_ivp(f, span, y0, method=ODE4, dt=dt, **kw), 1))
+                bare = best_of(lambda: bare_rk4(f, span[0], span[1], y0, dt), 1)
+                times["bare"] = min(times["bare"], bare)
+                ivp = best_of(lambda: solve_ivp(f, span, y0, method=ODE4, dt=dt, **kw), 1)
+                times["ivp"] = min(times["ivp"], ivp)
             print(f"{name:38s} {t_ref.size - 1:7d} {times['bare']:9.3f}s {times['ivp']:9.3f}s "
                   f"{times['ivp'] / times['bare']:6.2f} {diff:9.1e}  {mode}")
-    print("max |dy|: largest difference between the two results. It is round-off for a smooth RHS; with the\n"
-          "pulse it is the bare loop's error: its last stage sees the input from the wrong side of each edge.")
+    print("max |dy|: largest difference between the two results. It is round-off for a smooth "
+          "RHS; with the\n"
+          "pulse it is the bare loop's error: its last stage sees the input from the wrong side "
+          "of each edge.")
 
     implicit(args.repeats)
 

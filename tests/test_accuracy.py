@@ -28,9 +28,11 @@ def test_orders_of_ode4_and_euler():
 
 
 def test_table_has_fixed_format_and_extra_columns():
-    s = step_study(_err(ODE4), [0.2, 0.1], quantity="max |y error|", unit="m", extra={"λh": lambda h: 1.0 * h})
+    s = step_study(_err(ODE4), [0.2, 0.1], quantity="max |y error|", unit="m",
+                   extra={"λh": lambda h: 1.0 * h})
     text = str(s)
-    assert text.splitlines()[0].split() == ["h", "(s)", "λh", "max", "|y", "error|", "(m)", "ratio", "order"]
+    assert text.splitlines()[0].split() == ["h", "(s)", "λh", "max", "|y", "error|", "(m)",
+                                            "ratio", "order"]
     assert "5.797e-06" in text and "17.40" in text
 
 

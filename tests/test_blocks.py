@@ -14,7 +14,8 @@ def test_step_is_right_continuous_and_left_limit_sees_before():
     assert B.step(1.0, 1.0, 0.0, 5.0) == 5.0
     assert B.step(LeftLimit(1.0), 1.0, 0.0, 5.0) == 0.0
     assert B.step(LeftLimit(1.001), 1.0, 0.0, 5.0) == 5.0
-    np.testing.assert_array_equal(B.step(np.array([0.0, 1.0, 2.0]), 1.0, -1.0, 1.0), [-1.0, 1.0, 1.0])
+    np.testing.assert_array_equal(B.step(np.array([0.0, 1.0, 2.0]), 1.0, -1.0, 1.0),
+                                  [-1.0, 1.0, 1.0])
     assert isinstance(B.step(0.5), float)
 
 
@@ -70,7 +71,8 @@ def test_pulse_generator_bad_parameters(kw, match):
 
 def test_sine_wave_parameters():
     t = np.linspace(0, 1, 11)
-    np.testing.assert_allclose(B.sine_wave(t, 0.05, 20.0, 0.3, 1.0), 0.05 * np.sin(20 * t + 0.3) + 1.0)
+    np.testing.assert_allclose(B.sine_wave(t, 0.05, 20.0, 0.3, 1.0),
+                               0.05 * np.sin(20 * t + 0.3) + 1.0)
     assert B.sine_wave(0.0, 2.0, 1.0, np.pi / 2) == pytest.approx(2.0)
 
 
@@ -82,7 +84,8 @@ def test_ramp_and_clock():
 
 
 def test_saturation():
-    np.testing.assert_array_equal(B.saturation(np.array([-2.0, 0.1, 9.0]), 2.4, 0.0), [0.0, 0.1, 2.4])
+    np.testing.assert_array_equal(B.saturation(np.array([-2.0, 0.1, 9.0]), 2.4, 0.0),
+                                  [0.0, 0.1, 2.4])
     assert B.saturation(-1.0, np.inf, 0.0) == 0.0
     assert B.saturation(3.0, np.inf, 0.0) == 3.0
     assert B.saturation(0.5, 0.5, 0.5) == 0.5
@@ -106,8 +109,9 @@ def test_sign_of_zero_is_zero():
 
 
 def test_coulomb_viscous_friction():
-    np.testing.assert_allclose(B.coulomb_viscous_friction(np.array([-2.0, 0.0, 3.0]), offset=1.5, gain=0.5),
-                               [-2.5, 0.0, 3.0])
+    np.testing.assert_allclose(
+        B.coulomb_viscous_friction(np.array([-2.0, 0.0, 3.0]), offset=1.5, gain=0.5),
+        [-2.5, 0.0, 3.0])
     with pytest.raises(ValueError, match="offset"):
         B.coulomb_viscous_friction(1.0, offset=-1.0)
 
@@ -126,7 +130,8 @@ def test_math_function():
 
 def test_check_on_grid():
     np.testing.assert_array_equal(B.check_on_grid([0.0, 0.02, 0.05], 1e-4), [0, 200, 500])
-    np.testing.assert_array_equal(B.check_on_grid([0.0314 * 3, 0.0314 * 3 + 0.00314], 1e-5), [9420, 9734])
+    np.testing.assert_array_equal(B.check_on_grid([0.0314 * 3, 0.0314 * 3 + 0.00314], 1e-5),
+                                  [9420, 9734])
     with pytest.raises(ValueError, match=r"switching time 0\.01495 s is not on the grid"):
         B.check_on_grid([0.01495], 1e-4)
 

@@ -2,18 +2,17 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tools"))
+import check_site
 
-import check_site  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 CHROMIUM = check_site.find_chromium()
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium: the browser check is skipped")
+pytestmark = pytest.mark.skipif(CHROMIUM is None,
+                                reason="no Chromium: the browser check is skipped")
 pytest.importorskip("playwright")
 
 PAGE = """<!DOCTYPE html><html><head><meta charset="utf-8"><title>{title}</title>

@@ -3,17 +3,15 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "book" / "_ext"))
+import ch6_book
+import ch6_pages
+from ch6_pages import GenerationError
 
-import ch6_book  # noqa: E402
-import ch6_pages  # noqa: E402
-from ch6_pages import GenerationError  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def claim(text: str, passed: bool = True, problem: str = "6.1", source: str = "text",
@@ -59,7 +57,8 @@ def book(tmp_path: Path) -> Path:
                                           {"name": "in", "type": "Inport", "params": {}}]}}}
     notebook(probs / "p6_10_rl.ipynb", "Problem 6.10: An RL circuit",
              [claim("current", problem="6.10", source="own")], diagram=diagram)
-    notebook(probs / "p6_11_draft.ipynb", "Problem 6.11: Work in progress", [claim("x", False, "6.11")])
+    notebook(probs / "p6_11_draft.ipynb", "Problem 6.11: Work in progress",
+             [claim("x", False, "6.11")])
     notebook(tmp_path / "book" / "solvers.ipynb", "The solvers", None)
     (tmp_path / "_toc.yml").write_text(
         "format: jb-book\nroot: book/intro\nparts:\n  - caption: Background\n    chapters:\n"
@@ -96,7 +95,8 @@ def test_status_reads_timings(book: Path) -> None:
         {"book/problems/p6_01_disk.ipynb": 5.54, "book/solvers.ipynb": 12.0}), encoding="utf-8")
     ch6_pages.write_pages(book)
     status = (book / "book/generated/status.md").read_text(encoding="utf-8")
-    assert "| [6.1](../problems/p6_01_disk.ipynb) | A disk | 5.5 | 1 | 1 | 0 | 2/2 | yes |" in status
+    assert ("| [6.1](../problems/p6_01_disk.ipynb) | A disk | 5.5 | 1 | 1 | 0 | 2/2 | yes |"
+            in status)
     assert ("| [6.10](../problems/p6_10_rl.ipynb) | An RL circuit | – | 0 | 0 | 1 | 1/1 "
             "| yes |") in status
     assert "(1 of 2 notebooks measured" in status
@@ -107,7 +107,8 @@ def test_failing_claim_stops_the_build(book: Path) -> None:
     path = book / "book/problems/p6_10_rl.ipynb"
     notebook(path, "Problem 6.10: An RL circuit", [claim("current", True, "6.10"),
                                                    claim("peak current", False, "6.10")])
-    with pytest.raises(GenerationError, match=r"1 stored claim\(s\) FAIL:\n.*Problem 6.10.*peak current"):
+    with pytest.raises(GenerationError,
+                       match=r"1 stored claim\(s\) FAIL:\n.*Problem 6.10.*peak current"):
         ch6_pages.write_pages(book)
 
 
@@ -155,7 +156,8 @@ def test_blocks_index(book: Path) -> None:
         row = next(line for line in page.splitlines() if line.startswith(f"| {block} |"))
         assert row.endswith(f"| {link10} |"), row
     assert "5 block types in the diagrams of 1 problem." in page
-    assert f"| `lsim` | {ch6_pages.MATLAB_COMMANDS['lsim']} | [6.1](../problems/p6_01_disk.ipynb) |" in page
+    assert (f"| `lsim` | {ch6_pages.MATLAB_COMMANDS['lsim']} "
+            f"| [6.1](../problems/p6_01_disk.ipynb) |") in page
     assert "| `ss` |" in page
     assert "`sys`" not in page and "`model`" not in page  # variables and comments are no commands
 

@@ -53,7 +53,8 @@ def test_rendering_is_fixed_precision_and_machine_readable(tmp_path):
 def test_html_typesets_inline_math_and_escapes_the_rest():
     c = Claims("6.4")
     c.fact("$G(s) = 1/(2s^2 + 5s + 200)$ from the law", holds=True,
-           evidence="sympy: $1/(2s^2 + 5s + 200)$ <ok>", stated="$1/(2s^2 + 5s + 200)$", source="text")
+           evidence="sympy: $1/(2s^2 + 5s + 200)$ <ok>", stated="$1/(2s^2 + 5s + 200)$",
+           source="text")
     page = c._repr_html_()
     assert "mathjax_process" in page
     assert r"\(G(s) = 1/(2s^2 + 5s + 200)\)" in page and "$" not in page
@@ -63,7 +64,8 @@ def test_html_typesets_inline_math_and_escapes_the_rest():
 
 def test_stated_whole_numbers_are_shown_in_full():
     c = Claims("6.19")
-    c.number("J_c1", stated=14675760, computed=14675760.0, unit="kg·m²", atol=0.5, digits=0, source="text")
+    c.number("J_c1", stated=14675760, computed=14675760.0, unit="kg·m²", atol=0.5, digits=0,
+             source="text")
     c.number("omega_1(0)", stated=1.6824, computed=1.682428, unit="rad/s", atol=5e-5, source="text")
     assert [r["stated"] for r in c.records] == ["14675760 kg·m²", "1.6824 rad/s"]
 

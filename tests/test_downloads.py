@@ -12,18 +12,16 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 import venv
 import zipfile
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "book" / "_ext"))
+import ch6_downloads
+import ch6_pages
 
-import ch6_downloads  # noqa: E402
-import ch6_pages  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 VERSION = ch6_pages.project_version(ROOT)
 

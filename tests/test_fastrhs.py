@@ -35,7 +35,9 @@ def test_same_values_as_the_numpy_rhs_including_sign_and_zero():
 
 def test_input_source_and_run_match_the_numpy_rhs():
     model = _damper()
-    u = lambda tt: step(tt, 0.0, 0.0, 12.0) + step(tt, 0.05, 0.0, -12.0)
+
+    def u(tt):
+        return step(tt, 0.0, 0.0, 12.0) + step(tt, 0.05, 0.0, -12.0)
     a = solve_ivp(fast_rhs(model, u), (0, 0.1), [0.0, 0.0], method=ODE4, dt=1e-4)
     r = solve_ivp(model.rhs(u), (0, 0.1), [0.0, 0.0], method=ODE4, dt=1e-4)
     assert np.max(np.abs(a.y - r.y)) < 1e-15

@@ -47,16 +47,17 @@ class Lab:
         self.port = _free_port()
         self.token = secrets.token_hex(16)
         self.base = f"http://127.0.0.1:{self.port}"
-        env = dict(os.environ, JUPYTER_RUNTIME_DIR=str(tmp / "runtime"), JUPYTER_CONFIG_DIR=str(tmp / "config"),
-                   JUPYTER_PLATFORM_DIRS="1", PYTHONWARNINGS="ignore")
+        env = dict(os.environ, JUPYTER_RUNTIME_DIR=str(tmp / "runtime"),
+                   JUPYTER_CONFIG_DIR=str(tmp / "config"), JUPYTER_PLATFORM_DIRS="1",
+                   PYTHONWARNINGS="ignore")
         cmd = [str(JUPYTER), "lab", "--no-browser", "--ip=127.0.0.1", f"--port={self.port}",
                "--ServerApp.port_retries=0", f"--IdentityProvider.token={self.token}",
                f"--ServerApp.root_dir={ROOT}", "--ServerApp.open_browser=False"]
         if os.geteuid() == 0:
             cmd.append("--allow-root")          # CI runs as root; JupyterLab refuses otherwise
         self.log = open(tmp / "lab.log", "wb")
-        self.proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=self.log, stderr=subprocess.STDOUT,
-                                     start_new_session=True)
+        self.proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=self.log,
+                                     stderr=subprocess.STDOUT, start_new_session=True)
 
     def request(self, method: str, path: str, body: dict | None = None, timeout: float = 10.0):
         data = json.dumps(body).encode() if body is not None else None
@@ -100,8 +101,8 @@ def _execute(ws, session: str, code: str) -> list[dict]:
     """Run ``code`` on the kernel; return its iopub outputs (stream, results, errors)."""
     msg_id = uuid.uuid4().hex
     ws.send(json.dumps({
-        "header": {"msg_id": msg_id, "username": "test", "session": session, "msg_type": "execute_request",
-                   "version": "5.3", "date": ""},
+        "header": {"msg_id": msg_id, "username": "test", "session": session,
+                   "msg_type": "execute_request", "version": "5.3", "date": ""},
         "parent_header": {}, "metadata": {}, "channel": "shell", "buffers": [],
         "content": {"code": code, "silent": False, "store_history": True, "user_expressions": {},
                     "allow_stdin": False, "stop_on_error": True},
@@ -143,21 +144,24 @@ def test_jupyterlab_runs_a_problem_notebook_like_a_reader(tmp_path):
         nb = lab.request("GET", f"/api/contents/{NOTEBOOK}?content=1&type=notebook")["content"]
         code_cells = [c for c in nb["cells"] if c["cell_type"] == "code"]
 
-        sess = lab.request("POST", "/api/sessions", {"path": NOTEBOOK, "type": "notebook", "name": "",
-                                                     "kernel": {"name": "python3"}})
+        sess = lab.request("POST", "/api/sessions", {"path": NOTEBOOK, "type": "notebook",
+                                                     "name": "", "kernel": {"name": "python3"}})
         kernel_id = sess["kernel"]["id"]
         ws = websocket.create_connection(
-            f"ws://127.0.0.1:{lab.port}/api/kernels/{kernel_id}/channels?token={lab.token}", timeout=30)
+            f"ws://127.0.0.1:{lab.port}/api/kernels/{kernel_id}/channels?token={lab.token}",
+            timeout=30)
         try:
             session = uuid.uuid4().hex
             for i, cell in enumerate(code_cells):
                 got = _execute(ws, session, "".join(cell["source"]))
                 errors = [o for o in got if o["output_type"] == "error"]
                 assert not errors, f"cell {i} raised {errors[0]['ename']}: {errors[0]['evalue']}"
-                assert _numbers(got) == _numbers(cell["outputs"]), f"cell {i}: numbers differ from the stored ones"
+                assert _numbers(got) == _numbers(cell["outputs"]), (
+                    f"cell {i}: numbers differ from the stored ones")
         finally:
             ws.close()
-        assert sum(len(_numbers(c["outputs"])) for c in code_cells) >= 10   # the check has numbers to check
+        # the check has numbers to check
+        assert sum(len(_numbers(c["outputs"])) for c in code_cells) >= 10
         lab.request("DELETE", f"/api/sessions/{sess['id']}")
         kernel_id = None
         assert lab.request("GET", "/api/kernels") == []
@@ -169,6 +173,7 @@ def test_jupyterlab_runs_a_problem_notebook_like_a_reader(tmp_path):
                 pass
         lab.stop()
     assert lab.proc.returncode is not None
-    leftover = subprocess.run(["pgrep", "-f", f"--port={lab.port}"], capture_output=True, text=True).stdout.split()
+    leftover = subprocess.run(["pgrep", "-f", f"--port={lab.port}"], capture_output=True,
+                              text=True).stdout.split()
     assert not leftover, f"processes left behind: {leftover}"
     assert time.monotonic() - start < 180

@@ -73,7 +73,9 @@ def test_state_space_initial_state_free_response():
 
 def test_rhs_agrees_with_lsim():
     S = StateSpace.from_tf([1.0], [2.0, 5.0, 200.0])
-    u = lambda t: step(t, 0.0, 0.0, 8.0)
+
+    def u(t):
+        return step(t, 0.0, 0.0, 8.0)
     sol = solve_ivp(S.rhs(u), (0, 1), np.zeros(2), method=ODE4, dt=1e-3)
     y_ode = S.output(sol.y, u(sol.t))[0]
     y_ls, _, _ = lsim(S, u(sol.t), sol.t, hold="zoh")

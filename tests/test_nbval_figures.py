@@ -23,14 +23,12 @@ from pathlib import Path
 
 import nbformat
 import numpy as np
-import pytest
+
+import ch6_timings
+import execute_notebooks
+import nbval_ch6
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tools"))
-
-import ch6_timings  # noqa: E402
-import execute_notebooks  # noqa: E402
-import nbval_ch6  # noqa: E402
 
 STORED = ROOT / "book" / "problems" / "p6_03_mass_damper_pulse.ipynb"
 
@@ -159,7 +157,8 @@ CELLS = [
       for expr in ("np.sin(6 * np.linspace(0, 1, 40))", "np.linspace(0, 1, 40) ** 2",
                    "np.cos(6 * np.linspace(0, 1, 40))", "-np.linspace(0, 1, 40)",
                    "np.abs(np.linspace(-1, 1, 40))")],
-    'c = Claims("6.0")\nc.number("one", stated=1, computed=1.0, atol=0.1, source="text")\ndisplay(c)',
+    'c = Claims("6.0")\nc.number("one", stated=1, computed=1.0, atol=0.1, source="text")\n'
+    'display(c)',
     "for i in range(3):\n    print(i, flush=True)\n    time.sleep(0.05)",
 ]
 # cell index -> how the mutant breaks it (cells 0 and 7 are left alone: they must pass)

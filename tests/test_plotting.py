@@ -14,7 +14,8 @@ def test_style_and_scope():
     use_style()
     assert matplotlib.rcParams["figure.facecolor"] == "white"
     t = np.linspace(0, 1, 11)
-    fig, axes = scope(t, {"Position": t, "Velocity": {"ODE4": np.ones(11), "exact": (t, np.ones(11), {"ls": "--"})}},
+    velocity = {"ODE4": np.ones(11), "exact": (t, np.ones(11), {"ls": "--"})}
+    fig, axes = scope(t, {"Position": t, "Velocity": velocity},
                       units={"Position": "m", "Velocity": "m/s"})
     assert len(axes) == 2
     assert axes[0].get_ylabel() == "Position (m)" and axes[1].get_xlabel() == "Time (s)"

@@ -17,15 +17,13 @@ from __future__ import annotations
 
 import copy
 import json
-import sys
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tools"))
+import notebook_checks as nc
 
-import notebook_checks as nc  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 NOTEBOOKS = nc.notebooks()
 PROBLEMS = nc.problem_notebooks()

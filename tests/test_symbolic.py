@@ -31,7 +31,8 @@ def test_linearization_of_the_quarter_power_model():
     # 6.12's model: x1' = x2, x2' = -2 x1^(1/4) - 3 x2 + u, about u* = 1, x* = (0.0625, 0)
     x1, x2 = sp.Function("x1")(t), sp.Function("x2")(t)
     u = sp.Symbol("u")
-    model = state_model([sp.Eq(x1.diff(t), x2), sp.Eq(x2.diff(t), -2 * x1 ** sp.Rational(1, 4) - 3 * x2 + u)],
+    model = state_model([sp.Eq(x1.diff(t), x2),
+                         sp.Eq(x2.diff(t), -2 * x1 ** sp.Rational(1, 4) - 3 * x2 + u)],
                         [x1, x2], t, inputs=[u])
     eq = equilibrium(model, [1])
     assert eq[model.states[0]] == sp.Rational(1, 16) and eq[model.states[1]] == 0
@@ -44,7 +45,8 @@ def test_linearization_of_the_quarter_power_model():
 def test_rhs_runs_and_matches_closed_form():
     J, b = sp.symbols("J b", positive=True)
     th = sp.Function("theta")(t)
-    model = state_model([sp.Eq(J * th.diff(t, 2) + b * th.diff(t), 0)], [th], t, names=["theta", "omega"])
+    model = state_model([sp.Eq(J * th.diff(t, 2) + b * th.diff(t), 0)], [th], t,
+                        names=["theta", "omega"])
     f = model.subs({J: 2, b: 0.5}).rhs()
     sol = solve_ivp(f, (0, 4), [0.0, 20.0], method=ODE4, dt=1e-3)
     assert sol.y[1, -1] == pytest.approx(20 * np.exp(-1.0), rel=1e-12)

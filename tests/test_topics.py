@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "book" / "_ext"))
+import ch6_pages
+import ch6_topics
 
-import ch6_pages  # noqa: E402
-import ch6_topics  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _nb(path: Path, topics) -> Path:
@@ -44,7 +42,8 @@ def test_the_page_lists_each_topic_with_its_problems(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("topics, match", [(None, "declares no topics"),
                                            ([], "declares no topics"),
-                                           (["chatter", "stifness"], r"unknown topic\(s\) \['stifness'\]")])
+                                           (["chatter", "stifness"],
+                                            r"unknown topic\(s\) \['stifness'\]")])
 def test_missing_or_unknown_topics_stop_the_build(tmp_path: Path, topics, match) -> None:
     bad = _nb(tmp_path / "p6_05_x.ipynb", topics)
     with pytest.raises(ch6_topics.TopicError, match=match):

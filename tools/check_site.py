@@ -89,7 +89,8 @@ PAGE_PROBE = r"""
   out.rawTex = raw;
   // Code and output boxes whose content is wider than the box.
   const boxes = [...document.querySelectorAll(
-    'div.highlight pre, .cell_output pre, .output pre, pre.literal-block, div.output_area pre, .cell_output .output')];
+    'div.highlight pre, .cell_output pre, .output pre, pre.literal-block, ' +
+    'div.output_area pre, .cell_output .output')];
   out.boxes = boxes.filter(visible).length;
   out.cut = boxes.filter(b => visible(b) && b.scrollWidth > b.clientWidth + 1).map(b => {
     const lines = b.textContent.split('\n');
@@ -98,14 +99,15 @@ PAGE_PROBE = r"""
             line: longest.trim().slice(0, 90)};
   });
   // Tables wider than the page (the theme makes them scroll sideways).
-  const tables = [...document.querySelectorAll('.pst-scrollable-table-container, .cell_output .output')];
+  const tables = [...document.querySelectorAll(
+    '.pst-scrollable-table-container, .cell_output .output')];
   out.wideTables = tables.filter(t => visible(t) && t.querySelector('table')
       && t.scrollWidth > t.clientWidth + 1)
     .map(t => `box ${t.clientWidth} px < ${t.scrollWidth} px: ` +
          t.querySelector('table').textContent.trim().replace(/\s+/g, ' ').slice(0, 70));
   return out;
 }
-"""
+"""  # noqa: E501 (the regular expression `tex` above cannot be wrapped)
 
 
 # Switches the theme (the pydata theme reads data-theme / data-mode on <html>).
@@ -176,7 +178,8 @@ CONTRAST_PROBE = r"""
     if (ratio + 1e-9 < need) {
       const cls = (el.className && typeof el.className === 'string')
         ? '.' + el.className.trim().split(/\s+/).slice(0, 2).join('.') : '';
-      const key = `${el.tagName.toLowerCase()}${cls} ${s.color} on rgb(${bg.slice(0, 3).map(Math.round).join(', ')})`;
+      const rgb = bg.slice(0, 3).map(Math.round).join(', ');
+      const key = `${el.tagName.toLowerCase()}${cls} ${s.color} on rgb(${rgb})`;
       if (!seen.has(key)) seen.set(key, `${key}: ${ratio.toFixed(2)}:1 < ${need}:1, e.g. ` +
         JSON.stringify((el.textContent || '').trim().slice(0, 40)));
     }
@@ -198,7 +201,8 @@ async () => {
     await Promise.all([...document.images].map(i => i.decode().catch(() => null)));
     return 'ok';
   })();
-  const timeout = new Promise(r => setTimeout(() => r('MathJax or images not done in 20 s'), 20000));
+  const timeout = new Promise(
+    r => setTimeout(() => r('MathJax or images not done in 20 s'), 20000));
   return await Promise.race([work, timeout]);
 }
 """
@@ -295,7 +299,8 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
                 "HTTP error"].append(f"{r.status} {r.url}"))
             for name in pages:
                 current["page"] = name
-                if 'http-equiv="refresh"' in (html / name).read_text(encoding="utf-8")[:2000].lower():
+                head = (html / name).read_text(encoding="utf-8")[:2000].lower()
+                if 'http-equiv="refresh"' in head:
                     # a redirect (index.html): check that it lands on a page of the book
                     page.goto(base + name, wait_until="commit")
                     page.wait_for_url(lambda u: u != base + name, timeout=10_000)
@@ -322,8 +327,8 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
                 p["image without an alt text in words"] += [
                     f"{i['src'].rsplit('/', 1)[-1]}: alt={i['alt']!r}" for i in info["images"]
                     if not alt_in_words(i["src"], i["alt"])]
-                p["code cut off"] += [f"{c['chars']} chars, box {c['width']} px < {c['content']} px:"
-                                      f" {c['line']}" for c in info["cut"]]
+                p["code cut off"] += [f"{c['chars']} chars, box {c['width']} px < "
+                                      f"{c['content']} px: {c['line']}" for c in info["cut"]]
                 p["table cut off"] += info["wideTables"]
                 for mode in MODES:
                     page.evaluate(SET_THEME, mode)
@@ -335,7 +340,8 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
                                         .removesuffix(".html") + "_dark.png")))
                 page.evaluate(SET_THEME, "light")
                 if name in SCREENSHOTS:
-                    page.evaluate("document.querySelectorAll('details').forEach(d => d.open = false)")
+                    page.evaluate(
+                        "document.querySelectorAll('details').forEach(d => d.open = false)")
                     out = shots / (name.replace("/", "_").removesuffix(".html") + ".png")
                     page.screenshot(path=str(out), full_page=False)
                     if name.startswith("book/problems/"):

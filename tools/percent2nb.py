@@ -42,7 +42,8 @@ def convert(text: str) -> nbformat.NotebookNode:
         else:
             cell = nbformat.v4.new_code_cell("\n".join(lines), metadata=meta)
         nb.cells.append(cell)
-    nb.metadata["kernelspec"] = {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
+    nb.metadata["kernelspec"] = {"display_name": "Python 3 (ipykernel)", "language": "python",
+                                 "name": "python3"}
     nb.metadata["language_info"] = {"name": "python"}
     return nb
 

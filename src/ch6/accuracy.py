@@ -9,7 +9,6 @@ fixed-format table (what nbval compares) and asserts the ratios with :meth:`Step
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
 
@@ -72,12 +71,14 @@ class StepStudy:
         lo, hi = ratio_between
         bad = [(float(h), float(r)) for h, r in zip(self.steps[1:], self.ratios) if not lo < r < hi]
         if bad:
-            raise AssertionError(f"step study of {self.quantity}: error ratios outside ({lo}, {hi}) at "
+            raise AssertionError(f"step study of {self.quantity}: error ratios outside "
+                                 f"({lo}, {hi}) at "
                                  + ", ".join(f"h = {h:g} (ratio {r:.3g})" for h, r in bad))
 
 
-def step_study(error: Callable[[float], float], steps: Sequence[float], *, quantity: str, unit: str = "",
-               extra: Mapping[str, Callable[[float], float]] | None = None) -> StepStudy:
+def step_study(error: Callable[[float], float], steps: Sequence[float], *, quantity: str,
+               unit: str = "", extra: Mapping[str, Callable[[float], float]] | None = None
+               ) -> StepStudy:
     """Measure ``error(h)`` for each step ``h`` (give them largest first, usually halving).
 
     Parameters

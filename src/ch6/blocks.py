@@ -14,7 +14,8 @@ is how an edge on the step grid is integrated without error (see :mod:`ch6.solve
 
 Sources: :func:`step`, :func:`pulse`, :func:`pulse_generator`, :func:`sine_wave`,
 :func:`ramp`, :func:`clock`. Nonlinear blocks: :func:`saturation`, :func:`dead_zone`,
-:func:`sign`, :func:`abs_block`, :func:`coulomb_viscous_friction`, :func:`math_function`. Grid check: :func:`check_on_grid`.
+:func:`sign`, :func:`abs_block`, :func:`coulomb_viscous_friction`, :func:`math_function`.
+Grid check: :func:`check_on_grid`.
 
 Invalid parameters (a lower limit above the upper one, a negative period, a pulse width
 outside 0-100 %, a NaN) raise :class:`ValueError` saying what is wrong. So does a time
@@ -99,7 +100,8 @@ def _check_finite(name: str, value: float) -> None:
         raise ValueError(f"{name} must be finite, got {value!r}")
 
 
-def step(t: Any, step_time: float = 1.0, initial_value: float = 0.0, final_value: float = 1.0) -> Any:
+def step(t: Any, step_time: float = 1.0, initial_value: float = 0.0,
+         final_value: float = 1.0) -> Any:
     """Simulink **Step** block.
 
     Parameters
@@ -183,10 +185,11 @@ def pulse_generator(t: Any, amplitude: float = 1.0, period: float = 1.0, pulse_w
     array([5500., 5500.,    0., 5500.])
     """
     if not (np.isfinite(period) and period > 0):
-        raise ValueError(f"Pulse Generator period must be a finite positive number of seconds, got {period!r}")
+        raise ValueError(f"Pulse Generator period must be a finite positive number of "
+                         f"seconds, got {period!r}")
     if not 0.0 <= pulse_width <= 100.0:
-        raise ValueError(f"Pulse Generator pulse_width is a percentage of the period and must lie in "
-                         f"0-100, got {pulse_width!r}")
+        raise ValueError(f"Pulse Generator pulse_width is a percentage of the period and "
+                         f"must lie in 0-100, got {pulse_width!r}")
     _check_finite("phase_delay", phase_delay)
     w = pulse_width / 100.0
     if _is_scalar(t):
@@ -220,7 +223,8 @@ def pulse_generator(t: Any, amplitude: float = 1.0, period: float = 1.0, pulse_w
     return np.where(high, float(amplitude), 0.0)
 
 
-def sine_wave(t: Any, amplitude: float = 1.0, frequency: float = 1.0, phase: float = 0.0, bias: float = 0.0) -> Any:
+def sine_wave(t: Any, amplitude: float = 1.0, frequency: float = 1.0, phase: float = 0.0,
+              bias: float = 0.0) -> Any:
     """Simulink **Sine Wave** block (time based): ``amplitude*sin(frequency*t + phase) + bias``.
 
     Parameters
@@ -285,7 +289,9 @@ def ramp(t: Any, slope: float = 1.0, start_time: float = 0.0, initial_output: fl
     """
     if _is_scalar(t):
         tf = float(t)
-        return initial_output + slope * (tf - start_time) if tf > start_time else float(initial_output)
+        if tf > start_time:
+            return initial_output + slope * (tf - start_time)
+        return float(initial_output)
     tt = np.asarray(t, dtype=float)
     return initial_output + slope * np.maximum(tt - start_time, 0.0)
 
@@ -318,8 +324,8 @@ def saturation(u: Any, upper_limit: float = 0.5, lower_limit: float = -0.5) -> A
     if np.isnan(upper_limit) or np.isnan(lower_limit):
         raise ValueError("Saturation limits must not be NaN")
     if lower_limit > upper_limit:
-        raise ValueError(f"Saturation lower_limit ({lower_limit!r}) is above upper_limit ({upper_limit!r}); "
-                         f"swap them")
+        raise ValueError(f"Saturation lower_limit ({lower_limit!r}) is above upper_limit "
+                         f"({upper_limit!r}); swap them")
     if _is_scalar(u):
         return float(min(max(float(u), lower_limit), upper_limit))
     return np.clip(np.asarray(u, dtype=float), lower_limit, upper_limit)
@@ -415,9 +421,9 @@ def math_function(u: Any, function: str = "square", exponent: float | None = Non
         if exponent is None:
             raise ValueError('math_function(..., "pow") needs exponent=, e.g. exponent=0.25')
         if exponent != round(exponent) and np.any(uu < 0):
-            raise ValueError(f"math_function pow with the fractional exponent {exponent!r} got a negative "
-                             f"input (min {uu.min():.6g}); its real power does not exist. Check the model's "
-                             f"operating range or the step size")
+            raise ValueError(f"math_function pow with the fractional exponent {exponent!r} got "
+                             f"a negative input (min {uu.min():.6g}); its real power does not "
+                             f"exist. Check the model's operating range or the step size")
         y = np.power(uu, exponent)
     elif function in _MATH_FUNCTIONS:
         y = _MATH_FUNCTIONS[function](uu)
@@ -446,7 +452,7 @@ def check_on_grid(times: Iterable[float], dt: float, t0: float = 0.0) -> np.ndar
     if off.any():
         bad = float(ts[off][0])
         lo = t0 + math.floor((bad - t0) / dt) * dt
-        raise ValueError(f"switching time {bad!r} s is not on the grid t0 + k*dt (dt={dt!r}); the nearest "
-                         f"grid times are {lo:.10g} and {lo + dt:.10g}. Choose dt so that it divides the "
-                         f"switching times")
+        raise ValueError(f"switching time {bad!r} s is not on the grid t0 + k*dt (dt={dt!r}); "
+                         f"the nearest grid times are {lo:.10g} and {lo + dt:.10g}. Choose dt "
+                         f"so that it divides the switching times")
     return k.astype(int)

@@ -241,7 +241,8 @@ class Claims:
                    f'title="{html.escape(LEGEND[c.source])}">{html_cell(r[1])}</td>')
             cells = (f"<td>{html_cell(r[0])}</td>{src}"
                      + "".join(f"<td>{html_cell(x)}</td>" for x in r[2:5]))
-            body.append(f'<tr class="{cls}">{cells}<td>{"✔ pass" if c.passed else "✘ FAIL"}</td></tr>')
+            verdict = "✔ pass" if c.passed else "✘ FAIL"
+            body.append(f'<tr class="{cls}">{cells}<td>{verdict}</td></tr>')
         used = [s for s in SOURCES if any(c.source == s for c in self._items)]
         legend = "; ".join(f"<em>{s}</em>: {html.escape(LEGEND[s])}" for s in used)
         return (f'<table class="ch6-claims mathjax_process"><thead><tr>{head}</tr></thead>'
@@ -260,7 +261,8 @@ class Claims:
         if bad:
             lines = "\n".join(f"  - {c.claim} [{c.source_text}]: stated {c.stated}, "
                               f"computed {c.computed} ({c.tolerance})" for c in bad)
-            raise ClaimError(f"Problem {self.problem}: {len(bad)} of {len(self._items)} claims fail:\n{lines}")
+            raise ClaimError(f"Problem {self.problem}: {len(bad)} of {len(self._items)} claims "
+                             f"fail:\n{lines}")
 
 
 def collect(notebooks: Iterable[str | Path]) -> list[dict]:
@@ -272,5 +274,6 @@ def collect(notebooks: Iterable[str | Path]) -> list[dict]:
             for o in cell.get("outputs", []):
                 meta = o.get("metadata", {})
                 if METADATA_KEY in meta:
-                    out.extend(dict(r, notebook=Path(path).name) for r in meta[METADATA_KEY]["claims"])
+                    out.extend(dict(r, notebook=Path(path).name)
+                               for r in meta[METADATA_KEY]["claims"])
     return out

@@ -25,7 +25,8 @@ __all__ = ["fast_rhs"]
 
 def fast_rhs(model: StateModel, u: Callable[..., Any] | None = None, *,
              feedback: bool = False) -> Callable[[float, np.ndarray], np.ndarray]:
-    """``fun(t, x)`` for ``solve_ivp``, like :meth:`ch6.symbolic.StateModel.rhs`, compiled to scalar math.
+    """``fun(t, x)`` for ``solve_ivp``, like :meth:`ch6.symbolic.StateModel.rhs`, compiled to
+    scalar math.
 
     Parameters
     ----------

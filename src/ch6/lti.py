@@ -72,7 +72,8 @@ class StateSpace:
         if D.shape == (1, 1) and (C.shape[0], B.shape[1]) != (1, 1) and D[0, 0] == 0:
             D = np.zeros((C.shape[0], B.shape[1]))   # MATLAB's D = 0 shorthand
         if D.shape != (C.shape[0], B.shape[1]):
-            raise ValueError(f"D must have shape {(C.shape[0], B.shape[1])} (outputs x inputs), got {D.shape}")
+            raise ValueError(f"D must have shape {(C.shape[0], B.shape[1])} (outputs x inputs), "
+                             f"got {D.shape}")
         for k, m in zip("ABCD", (A, B, C, D)):
             object.__setattr__(self, k, m)
 
@@ -85,7 +86,8 @@ class StateSpace:
         if den.size == 0 or den[0] == 0:
             raise ValueError("den must start with a non-zero coefficient of the highest power of s")
         if num.size > den.size:
-            raise ValueError("improper transfer function: the numerator degree exceeds the denominator's")
+            raise ValueError("improper transfer function: the numerator degree exceeds the "
+                             "denominator's")
         return cls(*signal.tf2ss(num, den))
 
     @property
@@ -111,7 +113,8 @@ class StateSpace:
             u = u[None]
         return self.C @ x + self.D @ u
 
-    def rhs(self, u: Callable[[float], Any] | None = None) -> Callable[[float, np.ndarray], np.ndarray]:
+    def rhs(self, u: Callable[[float], Any] | None = None
+            ) -> Callable[[float, np.ndarray], np.ndarray]:
         """The right-hand side ``f(t, x) = A x + B u(t)`` for ``solve_ivp``.
 
         Parameters
@@ -153,10 +156,10 @@ def lsim(sys: Any, u: Any, t: Any, x0: Any = None, *, hold: str | None = None
         a state-space model when the initial state matters.
     hold : {"zoh", "foh"}, required (keyword)
         How the input is joined between samples (there is no default: MATLAB picks one
-        by itself from the input, so a twin must say which it means): ``"zoh"`` holds each sample until the
-        next (what MATLAB chooses for a pulse or a step, and the exact discretisation
-        for piecewise-constant inputs); ``"foh"`` interpolates linearly (what MATLAB
-        chooses for a smooth input and scipy's default).
+        by itself from the input, so a twin must say which it means): ``"zoh"`` holds each
+        sample until the next (what MATLAB chooses for a pulse or a step, and the exact
+        discretisation for piecewise-constant inputs); ``"foh"`` interpolates linearly
+        (what MATLAB chooses for a smooth input and scipy's default).
 
     Returns
     -------
@@ -184,7 +187,8 @@ def lsim(sys: Any, u: Any, t: Any, x0: Any = None, *, hold: str | None = None
                         '(first-order hold: linear between samples, what MATLAB uses for '
                         'a smooth input); there is no default')
     if hold not in HOLDS:
-        raise ValueError(f'hold must be "zoh" (zero-order hold) or "foh" (first-order hold), got {hold!r}')
+        raise ValueError(f'hold must be "zoh" (zero-order hold) or "foh" (first-order hold), '
+                         f'got {hold!r}')
     if isinstance(sys, StateSpace):
         model = sys.to_scipy()
     elif isinstance(sys, signal.lti):
@@ -213,7 +217,8 @@ def lsim(sys: Any, u: Any, t: Any, x0: Any = None, *, hold: str | None = None
                          f"per time, as MATLAB does: for a constant input give "
                          f"np.full(t.size, {float(u)!r})")
     if u.shape[0] != t.size:
-        raise ValueError(f"u has {u.shape[0]} samples but t has {t.size}; give one input sample per time")
+        raise ValueError(f"u has {u.shape[0]} samples but t has {t.size}; give one input "
+                         f"sample per time")
     if not np.isfinite(u).all():
         raise ValueError("u holds NaN or infinite samples; the input must be finite")
     if x0 is not None and not np.isfinite(np.asarray(x0, dtype=float)).all():

@@ -78,7 +78,8 @@ class Parameters:
             raise ValueError(f"parameter {name!r} is already defined")
         self._p[name] = Parameter(name, symbol or name, value, unit, provenance, note)
 
-    def derive(self, name: str, value: Any, unit: str, *, symbol: str | None = None, note: str = "") -> None:
+    def derive(self, name: str, value: Any, unit: str, *, symbol: str | None = None,
+               note: str = "") -> None:
         """Add a value computed from others (provenance "derived")."""
         self.add(name, value, unit, "derived", symbol=symbol, note=note)
 
@@ -123,9 +124,12 @@ class Parameters:
         return data, {METADATA_KEY: {"problem": self.problem, "parameters": self.records()}}
 
     def _repr_html_(self) -> str:
-        head = "".join(f"<th>{h}</th>" for h in ("Symbol", "Value", "Unit", "Provenance", "Source / reasoning"))
+        head = "".join(f"<th>{h}</th>" for h in ("Symbol", "Value", "Unit", "Provenance",
+                                                 "Source / reasoning"))
         body = "".join(
-            f'<tr><td>\\({p.symbol}\\)</td><td>{html.escape(p.value_text())}</td><td>{html.escape(p.unit)}</td>'
+            f'<tr><td>\\({p.symbol}\\)</td><td>{html.escape(p.value_text())}</td>'
+            f'<td>{html.escape(p.unit)}</td>'
             f'<td class="ch6-{p.provenance}">{p.provenance}</td><td>{html.escape(p.note)}</td></tr>'
             for p in self)
-        return f'<table class="ch6-params mathjax_process"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+        return (f'<table class="ch6-params mathjax_process"><thead><tr>{head}</tr></thead>'
+                f'<tbody>{body}</tbody></table>')

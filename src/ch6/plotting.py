@@ -33,7 +33,8 @@ STYLE: dict[str, Any] = {
     "legend.fontsize": 9,
     "legend.frameon": False,
     "lines.linewidth": 1.6,
-    "axes.prop_cycle": mpl.cycler(color=["#1f5fa8", "#d1495b", "#2e8b57", "#edae49", "#6a4c93", "#555555"]),
+    "axes.prop_cycle": mpl.cycler(color=["#1f5fa8", "#d1495b", "#2e8b57", "#edae49", "#6a4c93",
+                                         "#555555"]),
     "svg.hashsalt": "ch6",
 }
 

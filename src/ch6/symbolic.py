@@ -81,11 +81,13 @@ class StateModel:
                         f"value here (an input comes from the block passed to rhs(u), a "
                         f"state from the initial condition)")
         out = None if self.outputs is None else self.outputs.subs(values)
-        return StateModel(self.t, self.states, self.inputs, self.f.subs(values), out, dict(self.meaning))
+        return StateModel(self.t, self.states, self.inputs, self.f.subs(values), out,
+                          dict(self.meaning))
 
     def with_outputs(self, outputs: Sequence[Any]) -> "StateModel":
         """The same model with output expressions ``y = h(t, x, u)``."""
-        return StateModel(self.t, self.states, self.inputs, self.f, sp.Matrix(list(outputs)), dict(self.meaning))
+        return StateModel(self.t, self.states, self.inputs, self.f, sp.Matrix(list(outputs)),
+                          dict(self.meaning))
 
     def _check_numeric(self, u: Any) -> None:
         """Raise unless every parameter has a value and the inputs have a source."""
@@ -94,7 +96,8 @@ class StateModel:
             raise ValueError(f"the model still has symbolic parameters {sorted(map(str, free))}; "
                              f"give them values with .subs({{...}}) first")
         if self.inputs and u is None:
-            raise ValueError(f"the model has inputs {self.inputs}: pass u=, a function of t returning them")
+            raise ValueError(f"the model has inputs {self.inputs}: pass u=, a function of t "
+                             f"returning them")
 
     def _free(self, expr: sp.Matrix) -> set:
         return expr.free_symbols - set(self.states) - set(self.inputs) - {self.t}
@@ -169,7 +172,8 @@ class StateModel:
         val = g(np.asarray(t, dtype=float), *x, *ins)
         return np.broadcast_to(np.asarray(val, dtype=float), np.shape(t)).copy()
 
-    def linearize(self, x_op: Sequence[Any], u_op: Sequence[Any] = ()) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix, sp.Matrix]:
+    def linearize(self, x_op: Sequence[Any], u_op: Sequence[Any] = ()
+                  ) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix, sp.Matrix]:
         """Jacobians ``(A, B, C, D)`` at the operating point ``(x_op, u_op)``.
 
         ``C`` and ``D`` come from the outputs (the identity and zero when there are none).
@@ -250,7 +254,8 @@ def state_model(equations: Sequence[sp.Eq], coordinates: Sequence[Any], t: sp.Sy
     """
     eqs = [_as_equation(e, i) for i, e in enumerate(_as_list(equations, "equations"))]
     if len(eqs) != len(coordinates):
-        raise ValueError(f"need one equation per coordinate: {len(eqs)} equations for {len(coordinates)} coordinates")
+        raise ValueError(f"need one equation per coordinate: {len(eqs)} equations for "
+                         f"{len(coordinates)} coordinates")
     orders = [max(_order(e.lhs - e.rhs, q, t) for e in eqs) for q in coordinates]
     for q, n in zip(coordinates, orders):
         if n == 0:
@@ -288,7 +293,10 @@ def state_model(equations: Sequence[sp.Eq], coordinates: Sequence[Any], t: sp.Sy
         # Replace highest derivatives first, then the lower ones, so that
         # Derivative(q, (t, 2)) is not partly rewritten through Derivative(q, t).
         e = e.subs(sub_high)
-        for expr in sorted(replace, key=lambda z: -(z.derivative_count if isinstance(z, sp.Derivative) else 0)):
+
+        def order(z):
+            return -(z.derivative_count if isinstance(z, sp.Derivative) else 0)
+        for expr in sorted(replace, key=order):
             e = e.subs(expr, replace[expr])
         return e.subs(in_replace)
 
@@ -316,7 +324,8 @@ def transfer_function(A: Any, B: Any, C: Any, D: Any, s: sp.Symbol | None = None
     return G.applyfunc(lambda g: sp.factor(sp.cancel(g)))
 
 
-def equilibrium(model: StateModel, u_op: Sequence[Any] = (), guess: Sequence[float] | None = None) -> dict:
+def equilibrium(model: StateModel, u_op: Sequence[Any] = (),
+                guess: Sequence[float] | None = None) -> dict:
     """The equilibrium ``f(x, u_op) = 0`` as ``{state: value}`` (the first real solution,
     or the one nearest ``guess`` through :func:`sympy.nsolve` when given)."""
     f = model.f.subs(dict(zip(model.inputs, u_op)))
@@ -416,7 +425,8 @@ class Recovery:
         """The solved values rounded to ``significant`` digits (the round physical values
         a textbook author starts from), exact, as ``{symbol: sympy.Rational}``."""
         if not isinstance(significant, int) or significant < 1:
-            raise ValueError(f"significant must be a positive whole number of digits, got {significant!r}")
+            raise ValueError(f"significant must be a positive whole number of digits, got "
+                             f"{significant!r}")
         return {s: _sig(v, significant) for s, v in self.solved.items()}
 
     def entries(self, values: Mapping[Any, Any] | None = None) -> list[EntryCheck]:
@@ -467,7 +477,8 @@ class Recovery:
         if bad:
             lines = [f"{e.name} = {e.expression}: printed {e.printed}, recomputed "
                      f"{float(e.recomputed):.6g} (allowed ±{float(e.half_unit):.1e})" for e in bad]
-            raise ValueError("entries that do not agree with the printed rounding:\n" + "\n".join(lines))
+            raise ValueError("entries that do not agree with the printed rounding:\n"
+                             + "\n".join(lines))
 
     def _values(self, values: Mapping[Any, Any] | None) -> dict:
         if values is None:
@@ -547,7 +558,8 @@ def recover_parameters(symbolic: Any, printed: Any, unknowns: Sequence[sp.Symbol
         if Pm.ndim == 1 and S.shape[1] == 1:
             Pm = Pm[:, None]
         if Pm.shape != S.shape:
-            raise ValueError(f"{name}: the printed matrix has shape {Pm.shape}, the symbolic one {S.shape}")
+            raise ValueError(f"{name}: the printed matrix has shape {Pm.shape}, the symbolic "
+                             f"one {S.shape}")
         for i in range(S.rows):
             for j in range(S.cols):
                 p = Pm[i, j]

@@ -54,7 +54,8 @@ class Table:
     0.005  7.5e-10
     """
 
-    def __init__(self, columns: Sequence[str], rows: Sequence[Sequence[Any]], *, align: str | None = None) -> None:
+    def __init__(self, columns: Sequence[str], rows: Sequence[Sequence[Any]], *,
+                 align: str | None = None) -> None:
         self.columns = [str(c) for c in columns]
         self.rows = []
         for i, row in enumerate(rows):
@@ -63,8 +64,9 @@ class Table:
                 raise ValueError(f"row {i} has {len(row)} cells for {len(self.columns)} columns")
             for cell in row:
                 if not isinstance(cell, str):
-                    raise TypeError(f"row {i}: cell {cell!r} is a {type(cell).__name__}; format it as a "
-                                    f"string at a fixed precision (f'{{x:.4f}}') so that nbval can compare it")
+                    raise TypeError(f"row {i}: cell {cell!r} is a {type(cell).__name__}; format "
+                                    f"it as a string at a fixed precision (f'{{x:.4f}}') so "
+                                    f"that nbval can compare it")
             self.rows.append(row)
         if align is None:
             align = "".join("r" if self.rows and all(_numeric(r[j]) for r in self.rows) else "l"
@@ -84,7 +86,8 @@ class Table:
         head = "".join(f'<th style="text-align:{style[a]}">{html_cell(c)}</th>'
                        for c, a in zip(self.columns, self.align))
         body = "".join("<tr>" + "".join(f'<td style="text-align:{style[a]}">{html_cell(c)}</td>'
-                                        for c, a in zip(row, self.align)) + "</tr>" for row in self.rows)
+                                        for c, a in zip(row, self.align)) + "</tr>"
+                       for row in self.rows)
         return (f'<table class="ch6-table mathjax_process"><thead><tr>{head}</tr></thead>'
                 f"<tbody>{body}</tbody></table>")
 
