@@ -1,4 +1,17 @@
-"""Test-suite hooks: a skipped Scilab check is said loudly at the end of the run."""
+"""Test-suite hooks: the hypothesis profiles; a skipped Scilab check is said loudly.
+
+Hypothesis (tests/solvers/test_properties.py) runs with the profile "ci" unless
+``--hypothesis-profile=long`` is given: "ci" is derandomized (the same examples on every
+run, so CI is reproducible) with a bounded budget; "long" draws many more random examples,
+for a search by hand. Neither writes an example database into the tree.
+"""
+
+from hypothesis import HealthCheck, settings
+
+_COMMON = dict(database=None, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("ci", max_examples=12, derandomize=True, **_COMMON)
+settings.register_profile("long", max_examples=400, **_COMMON)
+settings.load_profile("ci")
 
 
 def pytest_terminal_summary(terminalreporter):

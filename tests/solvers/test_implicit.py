@@ -257,3 +257,52 @@ def test_implicit_solvers_can_damp_a_growing_mode():
         assert sol.success and abs(sol.y[0, -1]) < 1e-10
     sol = solve_ivp(lambda t, y: 1e3 * y, (0, 0.2), [1.0], method=ODE1BE, dt=0.1)
     np.testing.assert_allclose(sol.y[0], [1.0, -1 / 99, 1 / 99**2], rtol=1e-9)
+
+
+# --- a state that starts at zero (issue 27) -------------------------------------------
+
+def _forced_stiff(t, y):
+    return -1000.0 * (y - np.cos(t))
+
+
+def _forced_stiff_exact(t):
+    return ((1e6 * np.cos(t) + 1e3 * np.sin(t)) / (1e6 + 1)
+            - 1e6 / (1e6 + 1) * np.exp(-1000.0 * t))
+
+
+ZERO_START_MODES = [(ODE1BE, {"newton_iterations": k}) for k in (None, 1, 3)] + [
+    (ODE14X, {"extrapolation_order": p, "newton_iterations": k})
+    for p in (1, 2, 3, 4) for k in (None, 1, 2)]
+
+
+@pytest.mark.parametrize("method, kw", ZERO_START_MODES,
+                         ids=[f"{m.__name__}-{kw}" for m, kw in ZERO_START_MODES])
+def test_a_state_that_starts_at_zero_converges_in_every_newton_mode(method, kw):
+    """The textbook stiff test from y(0) = 0: the typical size of the state is 0 in the
+    first step, so only the tolerance's absolute part (from h |f|) lets Newton stop."""
+    sol = solve_ivp(_forced_stiff, (0.0, 1.0), [0.0], method=method, dt=0.01, **kw)
+    assert sol.success, sol.message
+    assert np.isfinite(sol.y).all()
+    # the model is linear: every Newton mode gives the linearly implicit result
+    one = solve_ivp(_forced_stiff, (0.0, 1.0), [0.0], method=method, dt=0.01,
+                    **dict(kw, newton_iterations=1))
+    np.testing.assert_allclose(sol.y, one.y, rtol=1e-9, atol=1e-12)
+    late = sol.t >= 0.1                        # after the transient (h * 1000 = 10)
+    assert np.max(np.abs(sol.y[0, late] - _forced_stiff_exact(sol.t[late]))) < 1e-4
+
+
+@pytest.mark.parametrize("method", [ODE1BE, ODE14X])
+def test_a_zero_state_beside_a_large_one_converges(method):
+    """Mixed scales: 1e6 beside an exact zero that is driven away from zero."""
+    def f(t, y):
+        return np.array([-1000.0 * (y[0] - np.cos(t)), -0.5 * y[1]])
+    sol = solve_ivp(f, (0.0, 0.2), [0.0, 1e6], method=method, dt=0.01,
+                    newton_iterations=None)
+    assert sol.success, sol.message
+    np.testing.assert_allclose(sol.y[1, -1], 1e6 * np.exp(-0.1), rtol=1e-2)
+
+
+def test_a_state_that_stays_at_zero_converges_at_once():
+    sol = solve_ivp(lambda t, y: -1000.0 * y, (0.0, 0.1), [0.0, 0.0], method=ODE1BE, dt=0.01)
+    assert sol.success and not sol.y.any()
+    assert sol.nfev == 1 + 10 * (2 + 1 + 1)     # Jacobian (2), one Newton call, the slope

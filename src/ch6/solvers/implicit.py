@@ -26,6 +26,9 @@ _NEWTON_MAX_ITER = 30
 #: ... and it has converged when every correction is below this fraction of the state's
 #: typical size (the largest magnitude of that component so far in the run).
 _NEWTON_RTOL = 1e-10
+#: ... plus this fraction of the largest typical size or change per step, whichever is
+#: larger (the absolute part of the tolerance, see ``_newton_tolerance``).
+_NEWTON_ABS = 1e-5
 #: A correction that shrinks by less than this factor per iteration refreshes the Jacobian.
 _NEWTON_SLOW = 0.5
 #: The iteration matrix M = I - h J is singular to working precision when the condition
@@ -70,18 +73,20 @@ class ImplicitFixedStepSolver(FixedStepSolver):
         The Jacobian ``df/dy``, scipy's convention: ``jac(t, y)`` returning an
         ``(n, n)`` array, or a constant ``(n, n)`` matrix. ``None``: forward finite
         differences, ``n`` extra right-hand-side calls per Jacobian (column ``j``
-        perturbed by ``sqrt(eps) * max(|y_j|, typical |y_j|)``; Simulink calls this
-        "perturbation"). A sympy model's exact Jacobian is
-        :meth:`ch6.symbolic.StateModel.jacobian`.
+        perturbed by ``sqrt(eps) * max(|y_j|, typical |y_j|, h |f_j|)``, 1 in place of
+        the maximum if that is 0; Simulink calls this "perturbation"). A sympy model's
+        exact Jacobian is :meth:`ch6.symbolic.StateModel.jacobian`.
     newton_iterations : int or None
         ``k >= 1``: exactly ``k`` Newton iterations per implicit equation, with the
         Jacobian of the start of the step: a fixed cost per step, as Simulink's
         "Number of Newton's iterations" (no convergence test: an iteration that has not
         converged is used as it is). ``None``: iterate until every correction is below
-        ``1e-10`` of the component's typical size (at most 30 iterations; the Jacobian
-        is refreshed at the current iterate when an iteration shrinks the correction by
-        less than half, and a step is halved while it makes the next correction grow). Not
-        converging is then a failure.
+        ``1e-10`` of the component's typical size plus an absolute part, ``1e-15`` of
+        the largest typical size or of the largest change ``h |f|`` of the step,
+        whichever is larger (so a state that starts at zero converges too); at most 30
+        iterations; the Jacobian is refreshed at the current iterate when an iteration
+        shrinks the correction by less than half, and a step is halved while it makes the
+        next correction grow. Not converging is then a failure.
 
     Attributes
     ----------
@@ -142,14 +147,21 @@ class ImplicitFixedStepSolver(FixedStepSolver):
                              f"t = {float(t):g}")
         return J
 
-    def _jacobian(self, t: float, y: np.ndarray, f0: np.ndarray) -> np.ndarray:
-        """df/dy at (t, y): the user's, or forward differences about f0 = f(t, y)."""
+    def _jacobian(self, t: float, y: np.ndarray, f0: np.ndarray, h: float) -> np.ndarray:
+        """df/dy at (t, y): the user's, or forward differences about f0 = f(t, y).
+
+        Column ``j`` is perturbed by ``sqrt(eps)`` times the component's scale: the
+        largest of ``|y_j|``, its typical size and its change ``h |f0_j|`` over a step
+        (1 if all three are 0). The change keeps the perturbation above round-off for a
+        component that is still (nearly) zero but moving: ``1e-11`` beside ``1`` would
+        otherwise be perturbed by ``1e-19`` and give a Jacobian column of round-off.
+        """
         self.njev += 1
         if self._jac is not None:
             J = self._jac(t, y)
         else:
             f = self._single
-            scale = np.maximum(np.abs(y), self._typical)
+            scale = np.maximum(np.maximum(np.abs(y), self._typical), np.abs(h * f0))
             delta = _SQRT_EPS * np.where(scale > 0.0, scale, 1.0)
             J = np.empty((self.n, self.n))
             for j in range(self.n):
@@ -207,20 +219,29 @@ class ImplicitFixedStepSolver(FixedStepSolver):
         self.nfev += fixed
         return Y
 
-    def _newton_tolerance(self, y_start: np.ndarray) -> np.ndarray:
-        """The size below which every component of a Newton correction is negligible."""
+    def _newton_tolerance(self, y_start: np.ndarray, change: np.ndarray) -> np.ndarray:
+        """The size below which every component of a Newton correction is negligible.
+
+        ``1e-10`` of the component's typical size (the largest magnitude it has had in
+        the run), plus an absolute part: ``1e-15`` of the larger of the largest typical
+        size and the largest change ``h |f(t_end, y_start)|`` of the step. The change
+        keeps the tolerance meaningful when every state is still (near) zero: from
+        ``y0 = 0`` the typical sizes are 0, and a tolerance from them alone would ask
+        for a correction below round-off.
+        """
         typical = np.maximum(self._typical, np.abs(y_start))
-        return _NEWTON_RTOL * typical + _NEWTON_RTOL * 1e-5 * typical.max() + 1e-300
+        scale = max(float(typical.max()), float(np.abs(change).max()))
+        return _NEWTON_RTOL * typical + _NEWTON_RTOL * _NEWTON_ABS * scale + 1e-300
 
     def _newton_converged(self, t_end: float, y_start: np.ndarray, h: float,
                           Minv: np.ndarray) -> np.ndarray:
         """Newton's method iterated until the correction is below the tolerance."""
         f = self._single
-        tol = self._newton_tolerance(y_start)
         Y = y_start
         fY = f(t_end, Y)
         self.nfev += 1
         residual = Y - y_start - h * fY
+        tol = self._newton_tolerance(y_start, residual)   # residual = -h f(t_end, y_start)
         previous = math.inf
         size = math.inf
         for _ in range(_NEWTON_MAX_ITER):
@@ -231,7 +252,7 @@ class ImplicitFixedStepSolver(FixedStepSolver):
             if size <= 1.0:                       # the next correction is negligible
                 return Y - step
             if size > _NEWTON_SLOW * previous:    # slow: a Jacobian at this iterate
-                Minv = self._inverse(h, self._jacobian(t_end, Y, fY))
+                Minv = self._inverse(h, self._jacobian(t_end, Y, fY, h))
                 step = Minv @ residual
             previous = size
             size = float(np.max(np.abs(step) / tol))
@@ -321,7 +342,7 @@ class ODE1BE(ImplicitFixedStepSolver):
     _default_newton_iterations = None
 
     def _implicit_step(self, t, t_new, h):
-        J = self._jacobian(t, self.y, self.f)
+        J = self._jacobian(t, self.y, self.f, h)
         Minv = self._inverse(h, J)
         return self._solve_implicit(LeftLimit(t_new), self.y, h, J, Minv)
 
@@ -398,7 +419,7 @@ class ODE14X(ImplicitFixedStepSolver):
 
     def _implicit_step(self, t, t_new, h):
         y = self.y
-        J = self._jacobian(t, y, self.f)
+        J = self._jacobian(t, y, self.f, h)
         rows: list[list[np.ndarray]] = []
         for j in range(1, self.order + 1):
             hj = h / j

@@ -42,6 +42,7 @@ class ExplicitRungeKutta(FixedStepSolver):
             K.append(f(ti, y + h * np.dot(self.A[i, :i], K)))
         y_new = y + h * np.dot(self.B, K)
         if not self._bounded(y_new):
+            self.nfev += self.n_stages - 1     # the stages were evaluated
             return self._fail(t_new, y_new)
         f_new = f(t_new, y_new)
         self.nfev += self.n_stages
@@ -152,6 +153,7 @@ class ODE4(ExplicitRungeKutta):
         except (RuntimeWarning, FloatingPointError):  # unless a step grows it by > 1e54
             bounded = False
         if not bounded:
+            self.nfev += 3                     # k2, k3, k4 were evaluated
             return self._fail(t_new, y_new)
         self.y_old = y
         self.f_old = k1
