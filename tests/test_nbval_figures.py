@@ -6,9 +6,9 @@ Issue 6, items 1 and 3. The end-to-end test builds a tiny notebook that imports 
 draws figures, saves it with the execute tool (twice: the bytes must not change), makes a
 mutated copy (an edited figure, broken PNG bytes, two figures swapped, a figure deleted,
 claims metadata changed, a printed and a glued number moved by 1e-4 of their size, a
-word changed, a table's last digit flipped) and runs ``pytest --nbval`` on both copies in a subprocess under
-pytest-xdist (``-n 2 --dist loadfile``): the unchanged copy must pass and every mutated
-cell must fail.
+word changed, a table's last digit flipped) and runs ``pytest --nbval`` on both copies
+in a subprocess under pytest-xdist (``-n 2 --dist loadfile``): the unchanged copy must
+pass and every mutated cell must fail, but the one whose last digit flipped.
 """
 
 from __future__ import annotations
@@ -25,14 +25,12 @@ from pathlib import Path
 
 import nbformat
 import numpy as np
-import pytest
+
+import ch6_timings
+import execute_notebooks
+import nbval_ch6
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tools"))
-
-import ch6_timings  # noqa: E402
-import execute_notebooks  # noqa: E402
-import nbval_ch6  # noqa: E402
 
 STORED = ROOT / "book" / "problems" / "p6_03_mass_damper_pulse.ipynb"
 
@@ -161,7 +159,8 @@ CELLS = [
       for expr in ("np.sin(6 * np.linspace(0, 1, 40))", "np.linspace(0, 1, 40) ** 2",
                    "np.cos(6 * np.linspace(0, 1, 40))", "-np.linspace(0, 1, 40)",
                    "np.abs(np.linspace(-1, 1, 40))")],
-    'c = Claims("6.0")\nc.number("one", stated=1, computed=1.0, atol=0.1, source="text")\ndisplay(c)',
+    'c = Claims("6.0")\nc.number("one", stated=1, computed=1.0, atol=0.1, source="text")\n'
+    'display(c)',
     "for i in range(3):\n    print(i, flush=True)\n    time.sleep(0.05)",
     'print(f"P1 = {7991062.803:,.3f} Pa after {1.0:.2f} s")',
     'print(f"speed {24.44:.2f} m/s")',
