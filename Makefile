@@ -60,12 +60,14 @@ nbval: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
+# The stages in order, each timed (tools/stages.py prints the times at the end).
 test: $(STAMP)
-	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -n $(JOBS)
-	$(MAKE) book
-	$(MAKE) pdf
-	$(MAKE) check-site
+	@$(BIN)/python tools/stages.py \
+	  "lint=$(BIN)/ruff check ." \
+	  "pytest=$(BIN)/python -m pytest -n $(JOBS) --durations=12" \
+	  "book=$(MAKE) --no-print-directory book" \
+	  "pdf=$(MAKE) --no-print-directory pdf" \
+	  "check-site=$(MAKE) --no-print-directory check-site"
 
 print-tex-packages:
 	@echo $(TEX_PACKAGES)
