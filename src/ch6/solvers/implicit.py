@@ -73,8 +73,9 @@ class ImplicitFixedStepSolver(FixedStepSolver):
         The Jacobian ``df/dy``, scipy's convention: ``jac(t, y)`` returning an
         ``(n, n)`` array, or a constant ``(n, n)`` matrix. ``None``: forward finite
         differences, ``n`` extra right-hand-side calls per Jacobian (column ``j``
-        perturbed by ``sqrt(eps) * max(|y_j|, typical |y_j|, h |f_j|)``, 1 in place of
-        the maximum if that is 0; Simulink calls this "perturbation"). A sympy model's
+        perturbed by ``sqrt(eps) * max(|y_j|, typical |y_j|, h |f_j|)``, or by
+        ``sqrt(eps)`` while the component has been exactly 0; Simulink calls this
+        "perturbation"). A sympy model's
         exact Jacobian is :meth:`ch6.symbolic.StateModel.jacobian`.
     newton_iterations : int or None
         ``k >= 1``: exactly ``k`` Newton iterations per implicit equation, with the
@@ -151,18 +152,19 @@ class ImplicitFixedStepSolver(FixedStepSolver):
         """df/dy at (t, y): the user's, or forward differences about f0 = f(t, y).
 
         Column ``j`` is perturbed by ``sqrt(eps)`` times the component's scale: the
-        largest of ``|y_j|``, its typical size and its change ``h |f0_j|`` over a step
-        (1 if all three are 0). The change keeps the perturbation above round-off for a
-        component that is still (nearly) zero but moving: ``1e-11`` beside ``1`` would
-        otherwise be perturbed by ``1e-19`` and give a Jacobian column of round-off.
+        larger of ``|y_j|`` and its typical size, and of its change ``h |f0_j|`` over a
+        step too; 1 while the component has been exactly 0. The change keeps the
+        perturbation above round-off for a component that is nearly zero but moving:
+        ``1e-11`` beside ``1`` would otherwise be perturbed by ``1e-19`` and give a
+        Jacobian column of round-off.
         """
         self.njev += 1
         if self._jac is not None:
             J = self._jac(t, y)
         else:
             f = self._single
-            scale = np.maximum(np.maximum(np.abs(y), self._typical), np.abs(h * f0))
-            delta = _SQRT_EPS * np.where(scale > 0.0, scale, 1.0)
+            scale = np.maximum(np.abs(y), self._typical)
+            delta = _SQRT_EPS * np.where(scale > 0.0, np.maximum(scale, np.abs(h * f0)), 1.0)
             J = np.empty((self.n, self.n))
             for j in range(self.n):
                 yj = y.copy()
