@@ -338,3 +338,26 @@ def test_glue_precision_check_can_fail(tmp_path):
     assert _significant("0.5000") == 4 and _significant("8,509") == 4
     assert _significant("-1.20e-05") == 3 and _significant("0.0000") == 0
     assert _significant("650") == 2 and _significant("7,991,062") == 7
+
+
+# --- outputs measured on one machine, out of the comparison (issue 21) -------------------
+
+#: Cells whose outputs nbval does not compare (tag ``nbval-ignore-output``), each with the
+#: reason. Nothing else may be left out: print what holds on every machine instead.
+MEASURED_ON_ONE_MACHINE = {
+    ("solvers.ipynb", 'ADAPTIVE = ("Radau", "BDF", "LSODA")'):
+        "the steps, calls and errors of scipy's adaptive solvers branch on round-off",
+}
+
+
+def test_only_the_listed_cells_are_out_of_the_comparison():
+    found = set()
+    for path in NOTEBOOKS:
+        for cell in nc._load(path)["cells"]:
+            if "nbval-ignore-output" in (cell.get("metadata") or {}).get("tags", []):
+                code = [line for line in nc._text(cell["source"]).splitlines()
+                        if line and not line.startswith("#")]
+                found.add((_id(path), code[0] if code else ""))
+    assert found == set(MEASURED_ON_ONE_MACHINE), (
+        "cells tagged nbval-ignore-output must be listed, with the reason, in "
+        f"MEASURED_ON_ONE_MACHINE: found {sorted(found)}")
