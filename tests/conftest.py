@@ -6,8 +6,15 @@ run, so CI is reproducible) with a bounded budget; "long" draws many more random
 for a search by hand. Neither writes an example database into the tree.
 """
 
-from hypothesis import HealthCheck, settings
+import tempfile
+from pathlib import Path
 
+from hypothesis import HealthCheck, settings
+from hypothesis.configuration import set_hypothesis_home_dir
+
+# hypothesis caches what it extracts from the sources even without a database: keep that
+# out of the tree too
+set_hypothesis_home_dir(Path(tempfile.gettempdir()) / "ch6-hypothesis")
 _COMMON = dict(database=None, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("ci", max_examples=12, derandomize=True, **_COMMON)
 settings.register_profile("long", max_examples=400, **_COMMON)
