@@ -361,3 +361,98 @@ def test_only_the_listed_cells_are_out_of_the_comparison():
     assert found == set(MEASURED_ON_ONE_MACHINE), (
         "cells tagged nbval-ignore-output must be listed, with the reason, in "
         f"MEASURED_ON_ONE_MACHINE: found {sorted(found)}")
+
+
+# --- mechanical checks of the second reading (issue 22) -----------------------------------
+
+_SYMBOL_CALL = re.compile(r"\b(Symbol|symbols)\(\s*(r?[\"'].*?[\"'])\s*[,)]")
+
+
+def _badly_split(tex: str) -> str | None:
+    """A sub- or superscript group of sympy's LaTeX that holds a parenthesis or a space:
+    the name was split at the wrong place (``G_2(s)`` prints as ``G_{2(s)}``)."""
+    for m in re.finditer(r"[_^]\{", tex):
+        depth, i = 1, m.end()
+        while i < len(tex) and depth:
+            depth += {"{": 1, "}": -1}.get(tex[i], 0)
+            i += 1
+        group = re.sub(r"\\[A-Za-z]+\s?", "", tex[m.end():i - 1])
+        if re.search(r"[() ]", group):
+            return tex[m.start():i]
+    return None
+
+
+def symbol_problems(path: Path) -> list[str]:
+    """Every sympy symbol of a notebook whose name sympy typesets wrongly (a name with
+    parentheses or spaces becomes one subscript). Names that write their own braces are
+    typeset as written and are left alone."""
+    import ast
+
+    import sympy as sp
+
+    problems = []
+    for i, cell in enumerate(nc._load(path)["cells"]):
+        if cell.get("cell_type") != "code":
+            continue
+        for kind, literal in _SYMBOL_CALL.findall(nc._text(cell["source"])):
+            try:
+                text = ast.literal_eval(literal)
+            except (ValueError, SyntaxError):
+                continue
+            names = re.split(r"[,\s]+", text.strip()) if kind == "symbols" else [text]
+            for name in filter(None, names):
+                if "{" in name:
+                    continue
+                bad = _badly_split(sp.latex(sp.Symbol(name)))
+                if bad:
+                    problems.append(f"cell {i}: {kind}({name!r}) is typeset {bad!r}: brace "
+                                    "the subscript (r'G_{2}(s)') or name it without "
+                                    "parentheses and spaces")
+    return problems
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_id)
+def test_sympy_symbols_are_typeset_as_named(path):
+    problems = symbol_problems(path)
+    assert not problems, f"{_id(path)}:\n" + "\n".join(problems)
+
+
+def repeated_claim_problems(path: Path) -> list[str]:
+    """Numeric claims of one page with the same stated and the same computed value: one
+    claim counted twice (merge them)."""
+    seen: dict[tuple[str, str], str] = {}
+    problems = []
+    for _, out in nc._outputs(nc._load(path)):
+        for rec in ((out.get("metadata") or {}).get("ch6.claims") or {}).get("claims", []):
+            if rec.get("kind") != "numeric":
+                continue
+            key = (rec.get("stated", ""), rec.get("computed", ""))
+            if key in seen:
+                problems.append(f"claims {seen[key]!r} and {rec.get('claim')!r} state and "
+                                f"compute the same ({key[0]} / {key[1]}): merge them")
+            else:
+                seen[key] = rec.get("claim", "?")
+    return problems
+
+
+@pytest.mark.parametrize("path", PROBLEMS, ids=_id)
+def test_no_claim_is_counted_twice(path):
+    problems = repeated_claim_problems(path)
+    assert not problems, f"{_id(path)}:\n" + "\n".join(problems)
+
+
+def test_the_second_reading_checks_can_fail(tmp_path):
+    nb = nc._load(REFERENCE)
+    nb["cells"].append({"cell_type": "code", "metadata": {}, "execution_count": None,
+                        "source": 'G2 = sp.Symbol("G_2(s)")\nok = sp.Symbol(r"G_{2}(s)")\n'
+                                  'a, b = sp.symbols("x_1 z_1 - z_2")', "outputs": []})
+    claims = next(o for _, o in nc._outputs(nb) if "ch6.claims" in (o.get("metadata") or {}))
+    records = claims["metadata"]["ch6.claims"]["claims"]
+    numeric = next(r for r in records if r.get("kind") == "numeric")
+    records.append(dict(numeric, claim="the same claim again"))
+    broken = tmp_path / REFERENCE.name
+    broken.write_text(json.dumps(nb), encoding="utf-8")
+    symbols = symbol_problems(broken)
+    assert len(symbols) == 1 and "'G_2(s)'" in symbols[0], symbols
+    repeated = repeated_claim_problems(broken)
+    assert len(repeated) == 1 and "the same claim again" in repeated[0], repeated
