@@ -25,14 +25,20 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 BOOK = ROOT / "book"
+if str(BOOK / "_ext") not in sys.path:          # the book's one notebook reader
+    sys.path.insert(0, str(BOOK / "_ext"))
+
+from ch6_notebooks import CLAIMS_KEY, PARAMETERS_KEY, load  # noqa: E402
+from ch6_notebooks import outputs as _cell_outputs  # noqa: E402
+
+from ch6.claims import SOURCES  # noqa: E402
+
 MAX_COLUMNS = 88
-CLAIMS_KEY = "ch6.claims"
-PARAMETERS_KEY = "ch6.parameters"
-SOURCES = ("text", "built-in", "own")
 NO_STATED = "—"
 #: Output types richer than plain text: when one is present the book shows it instead.
 RICH = ("text/html", "text/markdown", "text/latex", "image/png", "image/jpeg", "image/svg+xml")
@@ -56,14 +62,12 @@ def _text(value) -> str:
     return "".join(value) if isinstance(value, list) else str(value)
 
 
-def _load(path: Path) -> dict:
-    return json.loads(Path(path).read_text(encoding="utf-8"))
+_load = load
 
 
 def _outputs(nb: dict):
-    for i, cell in enumerate(nb.get("cells", [])):
-        for out in cell.get("outputs", []) if cell.get("cell_type") == "code" else []:
-            yield i, out
+    for i, _, out in _cell_outputs(nb):
+        yield i, out
 
 
 def _problem_number(path: Path) -> str | None:

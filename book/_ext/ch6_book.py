@@ -153,7 +153,8 @@ _BLOCK_DIAGRAM = re.compile(r'(<section id="block-diagram[^"]*">\s*<h2>.*?</h2>)
 
 def _write_xcos(app: Sphinx) -> None:
     """Every stored diagram as a .zcos under _downloads/xcos (page -> file names)."""
-    from ch6.diagram import stored, xcos
+    import ch6_stored as stored
+    from ch6.diagram import xcos
 
     app.ch6_xcos = {}
     if app.builder.format != "html":

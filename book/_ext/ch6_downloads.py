@@ -73,6 +73,9 @@ def build(out: Path, version: str, root: Path = ROOT) -> dict[str, Path]:
                                 f"{version}?")
         shutil.copyfile(built[0], files["wheel"])
     folder = f"ch6-notebooks-{version}"
+    _CONSTRAINTS_WHAT = ("the exact versions of NumPy, SciPy, SymPy, Matplotlib, JupyterLab "
+                         "... that the book was computed with, so the notebooks print the "
+                         "same numbers")
     with zipfile.ZipFile(files["notebooks"], "w", zipfile.ZIP_DEFLATED) as z:
         for nb in notebook_files(root):
             info = zipfile.ZipInfo(f"{folder}/{nb.relative_to(Path(root) / 'book').as_posix()}",
@@ -99,6 +102,9 @@ def page(version: str, with_pdf: bool | None = None) -> str:
         return f'<a href="{base}/{n[key]}" download><code>{n[key]}</code></a>'
 
     folder = f"ch6-notebooks-{version}"
+    _CONSTRAINTS_WHAT = ("the exact versions of NumPy, SciPy, SymPy, Matplotlib, JupyterLab "
+                         "... that the book was computed with, so the notebooks print the "
+                         "same numbers")
     pdf = (f'The whole book in one file, for printing: <a href="{base}/{PDF_NAME}" '
            f'download><code>{PDF_NAME}</code></a> (every page, figure and diagram).'
            if with_pdf else
@@ -118,7 +124,7 @@ book (version {version}), are all you need besides Python 3.11 or newer:
 |---|---|
 | {link("wheel")} | the package `ch6`, to install with pip |
 | {link("notebooks")} | every notebook of the book, in the book's folders |
-| {link("constraints")} | the exact versions of NumPy, SciPy, SymPy, Matplotlib, JupyterLab ... that the book was computed with, so the notebooks print the same numbers |
+| {link("constraints")} | {_CONSTRAINTS_WHAT} |
 
 Put them in one folder, make a virtual environment there
 (`python3 -m venv ch6-env` and `. ch6-env/bin/activate`; on Windows

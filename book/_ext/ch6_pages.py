@@ -10,7 +10,7 @@ version control), before Sphinx reads any source:
   the build with :class:`GenerationError`.
 * ``blocks.md``: every Simulink block type of the problems' diagrams (output metadata key
   ``ch6.diagram``, stored by ``display(diagram)``) and every MATLAB command of their
-  fenced ``matlab`` code blocks, each with its Python twin (the tables
+  fenced ``matlab`` code blocks, each with its Python equivalent (the tables
   :data:`SIMULINK_BLOCKS` and :data:`MATLAB_COMMANDS` below) and the problems that use
   it. A block type or a MATLAB name missing from those tables stops the build too, so
   the index never silently leaves something out.
@@ -34,6 +34,11 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
+from ch6_notebooks import CLAIMS_KEY, DIAGRAM_KEY, heading, load, outputs, source
+
+from ch6.diagram import BLOCK_TYPES
+from ch6.diagram.xcos import xcos_block
+
 __all__ = [
     "GenerationError", "Problem", "read_problem", "read_problems", "toc_problems",
     "toc_notebooks", "read_timings",
@@ -41,8 +46,6 @@ __all__ = [
     "SIMULINK_BLOCKS", "MATLAB_COMMANDS", "GENERATED", "PAGES",
 ]
 
-CLAIMS_KEY = "ch6.claims"
-DIAGRAM_KEY = "ch6.diagram"
 PROBLEMS = Path("book/problems")
 GENERATED = Path("book/generated")
 TIMINGS = Path("_build/timings.json")
@@ -56,43 +59,12 @@ class GenerationError(RuntimeError):
     """A generated page cannot be made truthfully (a failed claim, a missing record, ...)."""
 
 
-# --------------------------------------------------------------------------- twins
-# Simulink block type (as in ch6.diagram) -> its Python twin, in MyST markdown.
-SIMULINK_BLOCKS: dict[str, str] = {
-    "Integrator": "a state of the right-hand side `f(t, x)`, integrated by `solve_ivp`; "
-                  "its initial condition is an entry of `x0`",
-    "Gain": "a product `k * u`",
-    "Sum": "`u1 + u2 - u3` (the signs of the block)",
-    "Product": "`u1 * u2` (`u1 / u2` for a `/` input)",
-    "Fcn": "a Python expression in `u`: `^` is `**`, `sin` is `np.sin`",
-    "Math Function": "{py:func}`ch6.blocks.math_function`",
-    "Saturation": "{py:func}`ch6.blocks.saturation`",
-    "Dead Zone": "{py:func}`ch6.blocks.dead_zone`",
-    "Sign": "{py:func}`ch6.blocks.sign`",
-    "Abs": "{py:func}`ch6.blocks.abs_block`",
-    "Coulomb & Viscous Friction": "{py:func}`ch6.blocks.coulomb_viscous_friction`",
-    "Constant": "a number",
-    "Clock": "{py:func}`ch6.blocks.clock` (the time `t`)",
-    "Step": "{py:func}`ch6.blocks.step`",
-    "Pulse Generator": "{py:func}`ch6.blocks.pulse_generator` "
-                       "(one pulse: {py:func}`ch6.blocks.pulse`)",
-    "Sine Wave": "{py:func}`ch6.blocks.sine_wave`",
-    "Ramp": "{py:func}`ch6.blocks.ramp`",
-    "Derivative": "the time derivative of the source signal, written out exactly",
-    "Transfer Fcn": "`StateSpace.from_tf(num, den).rhs(u)` "
-                    "({py:meth}`ch6.lti.StateSpace.from_tf`)",
-    "State-Space": "`StateSpace(A, B, C, D).rhs(u)` ({py:class}`ch6.lti.StateSpace`)",
-    "Manual Switch": "a Python `if` (or a parameter) choosing one of the two inputs",
-    "Mux": "a list of signals `[u1, u2]`",
-    "Demux": "indexing: `u[0]`, `u[1]`",
-    "Scope": "{py:func}`ch6.plotting.scope` (or a matplotlib plot of `sol.t`, `sol.y`)",
-    "To Workspace": "the arrays `sol.t` and `sol.y` that `solve_ivp` returns",
-    "Subsystem": "a Python function of the subsystem's inputs",
-    "Inport": "an argument of that function",
-    "Outport": "a return value of that function",
-}
+# ------------------------------------------------------------------ Python equivalents
+#: Simulink block type -> its Python equivalent, in MyST markdown (each block type says
+#: it: ``book`` of :data:`ch6.diagram.BLOCK_TYPES`), in the order of the palettes.
+SIMULINK_BLOCKS: dict[str, str] = {name: t.book for name, t in BLOCK_TYPES.items()}
 
-# MATLAB command -> its Python twin, in MyST markdown.
+# MATLAB command -> its Python equivalent, in MyST markdown.
 MATLAB_COMMANDS: dict[str, str] = {
     "tf": "`StateSpace.from_tf(num, den)` ({py:meth}`ch6.lti.StateSpace.from_tf`)",
     "ss": "`StateSpace(A, B, C, D)` ({py:class}`ch6.lti.StateSpace`)",
@@ -182,11 +154,6 @@ class Problem:
         return matlab_names("\n".join(self.matlab), where=self.path.name)
 
 
-def _source(cell: dict) -> str:
-    src = cell.get("source", "")
-    return src if isinstance(src, str) else "".join(src)
-
-
 _FENCE = re.compile(r"^(?P<ind> {0,3})(?P<fence>`{3,}|~{3,})\s*(?P<info>[^\n]*)\n"
                     r"(?P<body>.*?)^(?P=ind)(?P=fence)[`~]*[ \t]*$", re.M | re.S)
 
@@ -207,40 +174,39 @@ def read_problem(path: Path) -> Problem:
         raise GenerationError(f"{path}: not a problem notebook name (p6_NN_<slug>.ipynb)")
     key = (int(m[1]), int(m[2]))
     number = f"{key[0]}.{key[1]}"
-    try:
-        nb = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise GenerationError(f"{path}: cannot read the notebook: {exc}") from exc
-    cells = nb.get("cells", [])
-    title = ""
-    for cell in cells:
-        if cell.get("cell_type") == "markdown":
-            first = _source(cell).strip().splitlines()[:1]
-            if first and first[0].startswith("# "):
-                title = first[0][2:].strip()
-                break
+    nb = _load(path)
+    title = heading(nb) or ""
     prefix = f"Problem {number}:"
     if not title.startswith(prefix):
         raise GenerationError(f"{path}: the first heading must read '# {prefix} <the system>', "
                               f"found {title!r}")
     prob = Problem(path, number, key, title[len(prefix):].strip())
-    for cell in cells:
+    for cell in nb.get("cells", []):
         if cell.get("cell_type") == "markdown":
-            prob.matlab.extend(_matlab_blocks(_source(cell)))
-            continue
-        for out in cell.get("outputs", []):
-            meta = out.get("metadata", {})
-            if CLAIMS_KEY in meta:
-                prob.has_claims_record = True
-                records = meta[CLAIMS_KEY].get("claims") if isinstance(meta[CLAIMS_KEY], dict) else None
-                if not isinstance(records, list):
-                    raise GenerationError(f"{path}: output metadata {CLAIMS_KEY!r} has no list 'claims'")
-                prob.claims.extend(_check_claim(r, path, number) for r in records)
-            if DIAGRAM_KEY in meta:
-                if not isinstance(meta[DIAGRAM_KEY], dict):
-                    raise GenerationError(f"{path}: output metadata {DIAGRAM_KEY!r} is not a dict")
-                prob.diagrams.append(meta[DIAGRAM_KEY])
+            prob.matlab.extend(_matlab_blocks(source(cell)))
+    for _, _, out in outputs(nb):
+        meta = out.get("metadata") or {}
+        if CLAIMS_KEY in meta:
+            prob.has_claims_record = True
+            claims = meta[CLAIMS_KEY]
+            records = claims.get("claims") if isinstance(claims, dict) else None
+            if not isinstance(records, list):
+                raise GenerationError(f"{path}: output metadata {CLAIMS_KEY!r} has no "
+                                      f"list 'claims'")
+            prob.claims.extend(_check_claim(r, path, number) for r in records)
+        if DIAGRAM_KEY in meta:
+            if not isinstance(meta[DIAGRAM_KEY], dict):
+                raise GenerationError(f"{path}: output metadata {DIAGRAM_KEY!r} is not a "
+                                      f"dict")
+            prob.diagrams.append(meta[DIAGRAM_KEY])
     return prob
+
+
+def _load(path: Path) -> dict:
+    try:
+        return load(path)
+    except (OSError, ValueError) as exc:
+        raise GenerationError(f"{path}: cannot read the notebook: {exc}") from exc
 
 
 _CLAIM_FIELDS = {"claim": str, "stated": str, "computed": str, "tolerance": str, "passed": bool,
@@ -343,22 +309,14 @@ def toc_notebooks(root: Path) -> list[Path]:
 
 def _heading(path: Path) -> str:
     """The first '# ' heading of a notebook (its title), or its file name."""
-    try:
-        nb = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise GenerationError(f"{path}: cannot read the notebook: {exc}") from exc
-    for cell in nb.get("cells", []):
-        if cell.get("cell_type") == "markdown":
-            first = _source(cell).strip().splitlines()[:1]
-            if first and first[0].startswith("# "):
-                return first[0][2:].strip()
-    return path.stem
+    return heading(_load(path)) or path.stem
 
 
 def read_problems(problems_dir: Path, paths: Iterable[Path] | None = None) -> list[Problem]:
     """The problem notebooks ``paths`` (default: all of ``problems_dir``), in problem order."""
     if paths is None:
-        paths = sorted(p for p in Path(problems_dir).glob("p*_*.ipynb") if _PROBLEM_FILE.match(p.name))
+        paths = sorted(p for p in Path(problems_dir).glob("p*_*.ipynb")
+                       if _PROBLEM_FILE.match(p.name))
     paths = list(paths)
     if not paths:
         raise GenerationError(f"no problem notebooks (p6_NN_<slug>.ipynb) in {problems_dir}")
@@ -384,7 +342,8 @@ def read_timings(path: Path) -> dict[str, float] | None:
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except ValueError as exc:
-        raise GenerationError(f"{path}: not valid JSON ({exc}); delete it or run make test") from exc
+        raise GenerationError(f"{path}: not valid JSON ({exc}); delete it or run make "
+                              f"test") from exc
     if isinstance(data, dict) and isinstance(data.get("notebooks"), (dict, list)):
         data = data["notebooks"]
     if isinstance(data, list):  # [{"notebook": ..., "seconds": ...}, ...]
@@ -418,7 +377,8 @@ def matlab_names(code: str, where: str = "MATLAB code") -> set[str]:
     """
     code = re.sub(r"\.\.\..*$", " ", code, flags=re.M)         # continuation
     code = _STRING_OR_COMMENT.sub(" ", code)
-    statements = [s.strip() for line in code.splitlines() for s in re.split(r"[;,](?![^\[(]*[\])])", line)]
+    statements = [s.strip() for line in code.splitlines()
+                  for s in re.split(r"[;,](?![^\[(]*[\])])", line)]
     statements = [s for s in statements if s]
     variables: set[str] = set()
     for s in statements:
@@ -448,7 +408,7 @@ def matlab_names(code: str, where: str = "MATLAB code") -> set[str]:
         raise GenerationError(
             f"{where}: MATLAB name(s) {', '.join(sorted(unknown))} are neither assigned in the "
             "notebook's matlab code blocks nor in MATLAB_COMMANDS of book/_ext/ch6_pages.py: "
-            "add their Python twins there")
+            "add their Python equivalents there")
     return used
 
 
@@ -545,8 +505,8 @@ def blocks_page(problems: list[Problem]) -> str:
     unknown = sorted(set(blocks) - set(SIMULINK_BLOCKS))
     if unknown:
         where = {t: ", ".join(p.path.name for p in blocks[t]) for t in unknown}
-        raise GenerationError("Simulink block type(s) without a twin in SIMULINK_BLOCKS of "
-                              "book/_ext/ch6_pages.py: "
+        raise GenerationError("Simulink block type(s) unknown to ch6.diagram (no entry in "
+                              "ch6.diagram.BLOCK_TYPES): "
                               + "; ".join(f"{t!r} (in {w})" for t, w in where.items()))
     with_diagram = sum(1 for p in problems if p.diagrams)
     with_matlab = sum(1 for p in problems if p.matlab)
@@ -554,27 +514,25 @@ def blocks_page(problems: list[Problem]) -> str:
     def used(ps: list[Problem]) -> str:
         return ", ".join(p.link for p in sorted(ps, key=lambda p: p.key))
 
-    from ch6.diagram.xcos import twin as xcos_twin
-
     order = list(SIMULINK_BLOCKS)
-    brows = [[md_cell(t), SIMULINK_BLOCKS[t], md_cell(xcos_twin(t)), used(blocks[t])]
+    brows = [[md_cell(t), SIMULINK_BLOCKS[t], md_cell(xcos_block(t)), used(blocks[t])]
              for t in sorted(blocks, key=order.index)]
     crows = [[f"`{c}`", MATLAB_COMMANDS[c], used(commands[c])] for c in sorted(commands)]
     text = (_HEADER + "(blocks-index)=\n# Simulink and MATLAB index\n\n"
             "Every Simulink block and every MATLAB command that the worked solutions use, "
-            "with its Python twin in this book (the `ch6` package, numpy, scipy, "
+            "with its Python equivalent in this book (the `ch6` package, numpy, scipy, "
             "matplotlib) and the problems that use it. The lists are read from the stored "
             "notebooks when the book is built: the blocks from each problem's block "
-            "diagram, the commands from its MATLAB code. Each block's Xcos twin is the "
+            "diagram, the commands from its MATLAB code. Each block's Xcos block is the "
             "block of Scilab's Xcos that the book's Xcos models use for it (each problem "
             "page's Block diagram section offers its models as `.zcos` files).\n\n"
             "(blocks-index-simulink)=\n## Simulink blocks\n\n")
     text += _listing(brows, "block types", "diagrams", with_diagram,
-                     ["Simulink block", "Python twin", "Xcos twin", "used in"],
+                     ["Simulink block", "Python equivalent", "Xcos block", "used in"],
                      "No problem notebook stores a block diagram yet.") + "\n\n"
     text += "(blocks-index-matlab)=\n## MATLAB commands\n\n"
     text += _listing(crows, "commands", "MATLAB code", with_matlab,
-                     ["MATLAB", "Python twin", "used in"],
+                     ["MATLAB", "Python equivalent", "used in"],
                      "No problem notebook shows MATLAB code.") + "\n"
     return text
 
@@ -605,12 +563,9 @@ def project_version(root: Path) -> str:
         return tomllib.load(f)["project"]["version"]
 
 
-def status_page(problems: list[Problem], timings: dict[str, float] | None,
-                others: Iterable[tuple[str, str, str]] = (), book_version: str = "unknown") -> str:
-    """The status page: time, claims per problem, and the building environment's versions.
-
-    ``others`` are the book's other notebooks as (link, title, stem), timed too.
-    """
+def _status_rows(problems: list[Problem],
+                 timings: dict[str, float] | None) -> tuple[list[list[str]], int]:
+    """One row per problem and a total row; how many problems were timed."""
     rows, total_s, measured = [], 0.0, 0
     for p in problems:
         sec = None if timings is None else timings.get(p.path.stem)
@@ -620,38 +575,67 @@ def status_page(problems: list[Problem], timings: dict[str, float] | None,
         passed = sum(1 for c in p.claims if c["passed"])
         ok = "yes" if p.claims and passed == len(p.claims) else "**no**"
         k = source_counts(p.claims)
-        rows.append([p.link, p.title.replace("|", r"\|"), "–" if sec is None else f"{sec:.1f}",
+        rows.append([p.link, p.title.replace("|", r"\|"),
+                     "–" if sec is None else f"{sec:.1f}",
                      str(k["text"]), str(k["built-in"]), str(k["own"]),
                      f"{passed}/{len(p.claims)}", ok])
     n_claims = sum(len(p.claims) for p in problems)
     n_pass = sum(1 for p in problems for c in p.claims if c["passed"])
-    every = [c for p in problems for c in p.claims]
-    k = source_counts(every)
+    k = source_counts([c for p in problems for c in p.claims])
     rows.append(["**all**", "", f"{total_s:.1f}" if measured else "–",
                  f"**{k['text']}**", f"**{k['built-in']}**", f"**{k['own']}**",
-                 f"**{n_pass}/{n_claims}**", "yes" if n_pass == n_claims and n_claims else "**no**"])
+                 f"**{n_pass}/{n_claims}**",
+                 "yes" if n_pass == n_claims and n_claims else "**no**"])
+    return rows, measured
+
+
+def _timing_note(timings: dict[str, float] | None, measured: int, n: int) -> str:
     if timings is None:
-        tnote = ("Execution times: **not measured in this build; run `make test`** (or "
-                 "`make execute`), which writes `_build/timings.json`, then build the book "
-                 "again.")
-    else:
-        tnote = (f"Execution times: seconds to run each notebook top to bottom in a fresh "
-                 f"kernel, as measured by the last test run or `make execute` of this "
-                 f"checkout ({measured} of {len(problems)} notebooks measured; – is not "
-                 f"measured).")
+        return ("Execution times: **not measured in this build; run `make test`** (or "
+                "`make execute`), which writes `_build/timings.json`, then build the book "
+                "again.")
+    return (f"Execution times: seconds to run each notebook top to bottom in a fresh "
+            f"kernel, as measured by the last test run or `make execute` of this "
+            f"checkout ({measured} of {n} notebooks measured; – is not "
+            f"measured).")
+
+
+def _other_notebooks(others: Iterable[tuple[str, str, str]],
+                     timings: dict[str, float] | None) -> str:
     other_rows = []
     for link, title, stem in others:
         sec = None if timings is None else timings.get(stem)
         other_rows.append([f"[{title.replace('|', chr(92) + '|')}]({link})",
                            "–" if sec is None else f"{sec:.1f}"])
-    other_text = ("\n\nThe book's other notebooks, stored executed and tested the same way:\n\n"
-                  + _table(["notebook", "time (s)"], other_rows, "lr")) if other_rows else ""
+    if not other_rows:
+        return ""
+    return ("\n\nThe book's other notebooks, stored executed and tested the same way:\n\n"
+            + _table(["notebook", "time (s)"], other_rows, "lr"))
+
+
+def _versions() -> list[list[str]]:
     versions = [["Python", platform.python_version()]]
     for pkg in STATUS_PACKAGES:
         try:
             versions.append([pkg, version(pkg)])
         except PackageNotFoundError:
             versions.append([pkg, "not installed"])
+    return versions
+
+
+def status_page(problems: list[Problem], timings: dict[str, float] | None,
+                others: Iterable[tuple[str, str, str]] = (),
+                book_version: str = "unknown") -> str:
+    """The status page: time, claims per problem, and the building environment's versions.
+
+    ``others`` are the book's other notebooks as (link, title, stem), timed too.
+    """
+    rows, measured = _status_rows(problems, timings)
+    tnote = _timing_note(timings, measured, len(problems))
+    other_text = _other_notebooks(others, timings)
+    versions = _versions()
+    n_claims = sum(len(p.claims) for p in problems)
+    every = [c for p in problems for c in p.claims]
     return (_HEADER + "(status-page)=\n# Status\n\n"
             f"This is version **{book_version}** of the book and of its package `ch6`.\n\n"
             "Every problem notebook is stored executed, and the test suite re-runs each one "

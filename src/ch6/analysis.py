@@ -66,7 +66,8 @@ def _record(t: Any, y: Any, *, need_increasing: bool = True) -> tuple[np.ndarray
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     if t.ndim != 1 or y.ndim != 1:
-        raise ValueError(f"t and y must be 1-D arrays (one signal); got shapes {t.shape} and {y.shape}. "
+        raise ValueError(f"t and y must be 1-D arrays (one signal); got shapes {t.shape} "
+                         f"and {y.shape}. "
                          "Pass one row of a solution, e.g. sol.y[0]")
     if t.size != y.size:
         raise ValueError(f"t and y must have the same length; got {t.size} and {y.size}")
@@ -323,7 +324,8 @@ class SwitchedSolution:
     def switch_times(self, guard: str | None = None, *, to: str | None = None) -> np.ndarray:
         """Times at which guard ``guard`` fired and/or mode ``to`` began."""
         return np.array([s.t for s in self.switches[1:]
-                         if (guard is None or s.guard == guard) and (to is None or s.to_mode == to)],
+                         if (guard is None or s.guard == guard)
+                         and (to is None or s.to_mode == to)],
                         dtype=float)
 
     def mode_at(self, t: float) -> str:
@@ -388,44 +390,8 @@ def switched_reference(modes: Mapping[str, Mode], t_span: Sequence[float], x0: A
     -------
     SwitchedSolution
     """
-    if not isinstance(modes, Mapping) or not modes:
-        raise ValueError("modes must be a non-empty mapping {name: Mode(...)}")
-    for name, mode in modes.items():
-        if not isinstance(mode, Mode):
-            raise ValueError(f"modes[{name!r}] must be a ch6.analysis.Mode, got {type(mode).__name__}")
-    if not callable(select):
-        raise ValueError("select must be a function select(t, x, mode, guard) -> name or (name, x)")
-    try:
-        t0, t1 = (float(v) for v in t_span)
-    except (TypeError, ValueError):
-        raise ValueError(f"t_span must be a pair (t0, t1) of numbers, got {t_span!r}") from None
-    if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
-        raise ValueError(f"t_span must be finite with t1 > t0, got {t_span!r}")
-    x = np.asarray(x0, dtype=float).ravel().copy()
-    if x.size == 0 or not np.all(np.isfinite(x)):
-        raise ValueError(f"x0 must be a non-empty finite state vector, got {x0!r}")
-    for bad in ("method", "events", "dense_output"):
-        if bad in options:
-            raise ValueError(f"switched_reference sets {bad!r} itself; do not pass it")
-
-    def choose(t: float, x: np.ndarray, mode: str | None, guard: str | None) -> tuple[str, np.ndarray]:
-        out = select(t, x.copy(), mode, guard)
-        if isinstance(out, tuple):
-            if len(out) != 2:
-                raise ValueError(f"select must return a mode name or (name, x_new), got {out!r}")
-            name, xn = out
-            xn = np.asarray(xn, dtype=float).ravel()
-            if xn.shape != x.shape or not np.all(np.isfinite(xn)):
-                raise ValueError(f"select returned a state of shape {xn.shape} (or not finite); "
-                                 f"the state has shape {x.shape}")
-        else:
-            name, xn = out, x
-        if name not in modes:
-            where = "at the start" if mode is None else f"after guard {guard!r} of mode {mode!r}"
-            raise ValueError(f"select returned {name!r} {where} (t = {t:.6g}); known modes: "
-                             f"{sorted(modes)}")
-        return name, xn.copy()
-
+    t0, t1, x = _check_switched(modes, t_span, x0, select, options)
+    choose = _chooser(modes, select)
     name, x = choose(t0, x, None, None)
     switches = [Switch(t0, None, None, name, x.copy())]
     segments: list[tuple[str, float, float]] = []
@@ -435,14 +401,7 @@ def switched_reference(modes: Mapping[str, Mode], t_span: Sequence[float], x0: A
     zero_runs = 0
     while True:
         mode = modes[name]
-        gnames = list(mode.guards)
-        events = []
-        for g in gnames:
-            fn, direction = mode.guards[g]
-            ev = (lambda f: (lambda tt, xx: float(f(tt, xx))))(fn)
-            ev.terminal = True
-            ev.direction = direction
-            events.append(ev)
+        gnames, events = _events(mode)
         s = solve_ivp(mode.rhs, (t, t1), x, method="DOP853", rtol=rtol, atol=atol,
                       events=events or None, dense_output=True, **options)
         if s.status == -1:
@@ -460,14 +419,79 @@ def switched_reference(modes: Mapping[str, Mode], t_span: Sequence[float], x0: A
         x_event = s.y_events[i][0].copy()
         zero_runs = zero_runs + 1 if t_end - t <= 1e-14 * max(1.0, abs(t_end)) else 0
         if zero_runs >= 3:
-            raise RuntimeError(f"guard {gnames[i]!r} of mode {name!r} fires at once at t = {t_end:.6g} "
+            raise RuntimeError(f"guard {gnames[i]!r} of mode {name!r} fires at once at "
+                               f"t = {t_end:.6g} "
                                "(zero-length segments): check the guard directions and that select "
                                "picks a mode that moves away from its guards")
         if len(switches) > max_switches:
-            raise RuntimeError(f"more than {max_switches} switches by t = {t_end:.6g}: a Zeno sequence "
+            raise RuntimeError(f"more than {max_switches} switches by t = {t_end:.6g}: a "
+                               "Zeno sequence "
                                "or chatter between modes; check the model and select")
         new, x = choose(t_end, x_event, name, gnames[i])
         switches.append(Switch(t_end, gnames[i], name, new, x.copy()))
         name, t = new, t_end
     return SwitchedSolution(t=np.concatenate(ts), y=np.concatenate(ys, axis=1), switches=switches,
                             segments=segments, nfev=nfev, _dense=dense)
+
+
+def _check_switched(modes: Mapping[str, Mode], t_span: Sequence[float], x0: Any,
+                    select: Callable[..., Any],
+                    options: dict) -> tuple[float, float, np.ndarray]:
+    """The arguments of :func:`switched_reference` checked: (t0, t1, a copy of x0)."""
+    if not isinstance(modes, Mapping) or not modes:
+        raise ValueError("modes must be a non-empty mapping {name: Mode(...)}")
+    for name, mode in modes.items():
+        if not isinstance(mode, Mode):
+            raise ValueError(f"modes[{name!r}] must be a ch6.analysis.Mode, got "
+                             f"{type(mode).__name__}")
+    if not callable(select):
+        raise ValueError("select must be a function select(t, x, mode, guard) -> name or (name, x)")
+    try:
+        t0, t1 = (float(v) for v in t_span)
+    except (TypeError, ValueError):
+        raise ValueError(f"t_span must be a pair (t0, t1) of numbers, got {t_span!r}") from None
+    if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
+        raise ValueError(f"t_span must be finite with t1 > t0, got {t_span!r}")
+    x = np.asarray(x0, dtype=float).ravel().copy()
+    if x.size == 0 or not np.all(np.isfinite(x)):
+        raise ValueError(f"x0 must be a non-empty finite state vector, got {x0!r}")
+    for bad in ("method", "events", "dense_output"):
+        if bad in options:
+            raise ValueError(f"switched_reference sets {bad!r} itself; do not pass it")
+    return t0, t1, x
+
+
+def _chooser(modes: Mapping[str, Mode], select: Callable[..., Any]) -> Callable:
+    """``select`` wrapped: its answer checked, (mode name, a copy of the state)."""
+    def choose(t: float, x: np.ndarray, mode: str | None,
+               guard: str | None) -> tuple[str, np.ndarray]:
+        out = select(t, x.copy(), mode, guard)
+        if isinstance(out, tuple):
+            if len(out) != 2:
+                raise ValueError(f"select must return a mode name or (name, x_new), got {out!r}")
+            name, xn = out
+            xn = np.asarray(xn, dtype=float).ravel()
+            if xn.shape != x.shape or not np.all(np.isfinite(xn)):
+                raise ValueError(f"select returned a state of shape {xn.shape} (or not finite); "
+                                 f"the state has shape {x.shape}")
+        else:
+            name, xn = out, x
+        if name not in modes:
+            where = "at the start" if mode is None else f"after guard {guard!r} of mode {mode!r}"
+            raise ValueError(f"select returned {name!r} {where} (t = {t:.6g}); known modes: "
+                             f"{sorted(modes)}")
+        return name, xn.copy()
+    return choose
+
+
+def _events(mode: Mode) -> tuple[list[str], list]:
+    """A mode's guard names and its guards as terminal ``solve_ivp`` events."""
+    gnames = list(mode.guards)
+    events = []
+    for g in gnames:
+        fn, direction = mode.guards[g]
+        ev = (lambda f: (lambda tt, xx: float(f(tt, xx))))(fn)
+        ev.terminal = True
+        ev.direction = direction
+        events.append(ev)
+    return gnames, events

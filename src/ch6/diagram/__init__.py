@@ -15,14 +15,24 @@ description
   metadata (key ``ch6.diagram``, read by the book's Simulink index), a machine-readable
   copy with the report of the layout lint.
 
-The stages, one module each: ``blocktypes`` (block types, their parameters and
-validation), ``description`` (:class:`Diagram`), ``compile`` and ``semantics`` (the
-right-hand side), ``layout`` with ``icons``, ``route`` and ``labels`` (where blocks,
-ports, wires and labels go: :meth:`Diagram.layout`, plain data an exporter can read),
-``render`` (the picture) and ``lint`` (the layout checked: :meth:`Diagram.lint`);
-``xcos`` writes a diagram as a Scilab Xcos model (``.zcos``), each block its Xcos twin,
-and ``stored`` rebuilds the diagrams of the stored problem notebooks from their output
-metadata (``Diagram.from_description``) for the book's Xcos downloads and their test.
+The package is layered; a module imports only from the layers below it
+(``tests/diagram/test_layers.py`` checks it):
+
+* ``base`` (the error, wires, what a model holds) and ``glyphs`` (icon text);
+* ``blocktypes``: every block type as one unit, one module per palette (parameters and
+  defaults, ports, feedthrough, checks, ``output``/``derivative``, icon text, its
+  Python equivalent);
+* ``compile`` (the right-hand side) and ``geometry`` (the data model of a placed
+  picture: :class:`~ch6.diagram.geometry.Layout`, fonts, ``measure``);
+* ``icons``, ``route`` and ``labels`` (filling the geometry), then ``layout`` (where
+  blocks, ports, wires and labels go: :meth:`Diagram.layout`, plain data an exporter
+  can read);
+* ``render`` (the picture) and ``lint`` (the layout checked: :meth:`Diagram.lint`);
+* ``description``: :class:`Diagram` on top;
+* ``xcos`` above all: writes a diagram as a Scilab Xcos model (``.zcos``), each block
+  as its Xcos block. The diagrams of the stored problem notebooks are rebuilt from
+  their output metadata (``Diagram.from_description``) by the book's own code,
+  ``book/_ext/ch6_stored.py``, for the book's Xcos downloads and their test.
 
 Example
 -------
@@ -87,7 +97,8 @@ picture that fails the layout lint (``ch6.diagram.lint``; ``CH6_DIAGRAM_LINT=off
 stores the report without raising, while the hints are being worked out).
 """
 
-from .blocktypes import BLOCK_TYPES, DiagramError
+from .base import DiagramError
+from .blocktypes import BLOCK_TYPES
 from .compile import CompiledDiagram
 from .description import METADATA_KEY, Diagram
 

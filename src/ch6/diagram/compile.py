@@ -2,7 +2,9 @@
 
 The Integrators (and the states of Transfer Fcn and State-Space blocks) are the state
 vector; every other block is evaluated in dependency order (what each one computes is
-in :mod:`ch6.diagram.semantics`), subsystems flattened.
+its block type's ``output``, :mod:`ch6.diagram.blocktypes`), subsystems flattened. The
+Derivative block is exact: it differentiates a known function of time (a signal built
+from blocks with a ``derivative``: sources, Gain, Sum, subsystem ports).
 """
 
 from __future__ import annotations
@@ -14,8 +16,8 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 
 from ..lti import StateSpace
-from .blocktypes import SOURCES, Block, DiagramError, Wire
-from .semantics import derivative, output
+from .base import DiagramError, Wire
+from .blocktypes import Block
 
 Port = tuple[str, int]
 
@@ -140,9 +142,7 @@ class CompiledDiagram:
 
     def _check_time_only(self, name: str, port: int, path: str) -> None:
         b = self._blocks[name]
-        if b.type in SOURCES:
-            return
-        if b.type in ("Gain", "Sum", "Inport", "Outport"):
+        if b.spec.derivative is not None:
             for src, sp_ in self._inputs[name]:
                 self._check_time_only(src, sp_, path)
             return
@@ -160,15 +160,24 @@ class CompiledDiagram:
         for n in self.order:
             b = self._blocks[n]
             u = [sig[s] for s in self._inputs[n]] if n in self._direct else []
-            if b.type in ("Integrator", "Transfer Fcn", "State-Space"):
+            if b.spec.stateful:
                 ys = [self._state_output(n, x, u)]
             elif b.type == "Derivative":
-                ys = [derivative(self._blocks, self._inputs, *self._inputs[n][0], t)]
+                ys = [self._derivative(*self._inputs[n][0], t)]
             else:
-                ys = output(b, t, u)
+                ys = b.spec.output(b, t, u)
             for k, y in enumerate(ys, start=1):
                 sig[(n, k)] = y
         return sig
+
+    def _derivative(self, name: str, port: int, t: Any) -> Any:
+        """The exact time derivative of output ``port`` of block ``name`` (a function of
+        time: checked when compiling)."""
+        b = self._blocks[name]
+
+        def d_in(k: int) -> Any:
+            return self._derivative(*self._inputs[name][k], t)
+        return b.spec.derivative(b.params, t, d_in, len(self._inputs[name]))
 
     def _state_output(self, n: str, x: np.ndarray, u: list) -> Any:
         idx = self._index[n]

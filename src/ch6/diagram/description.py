@@ -1,7 +1,10 @@
-"""The description of a model: :class:`Diagram`, its blocks and wires, and its listings.
+"""The top of ``ch6.diagram``: :class:`Diagram`, its blocks and wires, and its listings.
 
-The other stages read a :class:`Diagram`: ``compile`` (the right-hand side), ``layout``
-(block and wire geometry), ``lint`` (the geometry checked) and ``render`` (the picture).
+A :class:`Diagram` is built with :meth:`~Diagram.add` and :meth:`~Diagram.connect`
+(each block checked by its block type, :mod:`ch6.diagram.blocktypes`) and hands itself
+to the stages below it: ``compile`` (the right-hand side), ``layout`` (block and wire
+geometry), ``lint`` (the geometry checked) and ``render`` (the picture). No stage
+imports this module.
 """
 
 from __future__ import annotations
@@ -13,14 +16,18 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .blocktypes import (BLOCK_TYPES, REQUIRED, Block, DiagramError, Wire, compile_fcn,
-                         parse_end, validate)
+from . import render
+from .base import REQUIRED, DiagramError, Model, Wire, parse_end
+from .blocktypes import BLOCK_TYPES, Block, validate
+from .compile import CompiledDiagram
+from .layout import layout as _layout
+from .lint import check_strict, lint as _lint
 
 #: The output-metadata key under which ``display(diagram)`` stores the description.
 METADATA_KEY = "ch6.diagram"
 
 
-class Diagram:
+class Diagram(Model):
     """A Simulink model (or subsystem): named blocks and the wires between their ports.
 
     Parameters
@@ -30,9 +37,7 @@ class Diagram:
     """
 
     def __init__(self, title: str = "") -> None:
-        self.title = title
-        self._blocks: dict[str, Block] = {}
-        self._wires: list[Wire] = []
+        super().__init__(title)
 
     # -- building ----------------------------------------------------------------------
     def add(self, name: str, block_type: str, *, at: tuple[float, float] | None = None,
@@ -70,8 +75,6 @@ class Diagram:
         b = Block(name, block_type, full, tuple(at) if at is not None else None,
                   bool(flip), display_name)
         validate(b)
-        if block_type == "Fcn":
-            b.fcn = compile_fcn(name, full["expression"])
         self._blocks[name] = b
         return self
 
@@ -92,14 +95,6 @@ class Diagram:
         self._wires.append(Wire(s, sp_, d, dp, label))
         return self
 
-    def _n_ports(self, kind: str) -> int:
-        ports = sorted(b.params["port"] for b in self._blocks.values()
-                       if b.type == kind)
-        if ports != list(range(1, len(ports) + 1)):
-            raise DiagramError(f"subsystem {self.title!r}: {kind} ports must be "
-                               f"numbered 1..n, got {ports}")
-        return len(ports)
-
     @property
     def block_types(self) -> set[str]:
         """The Simulink block types used, subsystems included."""
@@ -118,48 +113,40 @@ class Diagram:
         ``states`` orders the state vector by state name (a permutation of all of them);
         by default the states come in the order the blocks were added.
         """
-        from .compile import CompiledDiagram
         flat, wires = self._flatten("")
         return CompiledDiagram(flat, wires, states)
 
     def layout(self):
         """Where every block, port, wire and label goes (a
         :class:`~ch6.diagram.layout.Layout`, plain data)."""
-        from .layout import layout
-        return layout(self)
+        return _layout(self)
 
     def lint(self):
         """The layout checked (a :class:`~ch6.diagram.lint.LintReport`)."""
-        from .lint import lint
-        return lint(self.layout())
+        return _lint(self.layout())
 
     def draw(self):
         """The picture as a matplotlib Figure."""
-        from .render import draw
-        return draw(self.layout())
+        return render.draw(self.layout())
 
     def svg(self) -> str:
         """The picture as SVG text (text kept as text; the same bytes on every run)."""
-        from .render import svg
-        return svg(self.layout())
+        return render.svg(self.layout())
 
     def png(self, dpi: int = 110) -> bytes:
         """The picture as PNG bytes (white background)."""
-        from .render import png
-        return png(self.layout(), dpi=dpi)
+        return render.png(self.layout(), dpi=dpi)
 
     def _repr_mimebundle_(self, include: Any = None,
                           exclude: Any = None) -> tuple[dict, dict]:
         """The SVG and the text listing; the description and its lint report in the
         output metadata (a failed lint raises, unless ``CH6_DIAGRAM_LINT=off``)."""
-        from .lint import check_strict, lint
-        from .render import svg
         lay = self.layout()
-        report = lint(lay)
+        report = _lint(lay)
         check_strict(report, self.title)
         meta = self.describe()
         meta["lint"] = report.summary()
-        data = {"image/svg+xml": svg(lay), "text/plain": str(self)}
+        data = {"image/svg+xml": render.svg(lay), "text/plain": str(self)}
         return data, {METADATA_KEY: meta}
 
     def _flatten(self, prefix: str) -> tuple[dict[str, Block], list[Wire]]:

@@ -1,5 +1,6 @@
-"""What a block shows: the text in its icon and under it, as Simulink draws them.
+"""Text for block icons: numbers, polynomials and Fcn expressions as mathtext.
 
+Each block type's ``glyph`` (:mod:`ch6.diagram.blocktypes`) writes its icon with these.
 Numbers are shortened for the picture (the text listing keeps them in full); a Fcn
 expression is typeset as mathtext (powers raised, roots drawn, products as dots).
 """
@@ -92,76 +93,3 @@ def math_expr(expr: str) -> str:
             i += 1
     text = "".join(out).replace("exp(", r"\exp(")
     return f"${text}$"
-
-
-def _source(t: str, p: dict) -> tuple[str, str]:
-    if t == "Constant":
-        v = p["value"]
-        if np.ndim(v) == 0:
-            return f"${num(v)}$", ""
-        return "$[" + ",\\ ".join(num(x) for x in np.ravel(v)) + "]$", ""
-    if t == "Step":
-        return "Step", (f"${num(p['initial_value'])} \\to {num(p['final_value'])}$ at "
-                        f"${num(p['step_time'])}$ s")
-    if t == "Pulse Generator":
-        return "Pulse", (f"${num(p['amplitude'])}$, $T = {num(p['period'])}$ s, "
-                         f"${num(p['pulse_width'])}\\%$")
-    if t == "Sine Wave":
-        bias = float(p["bias"])
-        extra = f" {'-' if bias < 0 else '+'} {num(abs(bias))}" if bias else ""
-        ph = f" + {num(p['phase'])}" if p["phase"] else ""
-        wave = f"{num(p['amplitude'])}\\,\\sin({num(p['frequency'])}t{ph}){extra}"
-        return "Sine", f"${wave}$"
-    if t == "Ramp":
-        return "Ramp", f"slope ${num(p['slope'])}$"
-    return "Clock", ""
-
-
-_MATH_FUNCTION = {"square": "$u^2$", "sqrt": r"$\sqrt{u}$", "exp": "$e^u$",
-                  "log": r"$\ln u$", "log10": r"$\log_{10} u$", "reciprocal": "$1/u$"}
-
-
-def glyph(b) -> tuple[str, str]:
-    """(text inside the block's icon, parameter text under it) of a block."""
-    p, t = b.params, b.type
-    if t in ("Constant", "Clock", "Step", "Pulse Generator", "Sine Wave", "Ramp"):
-        return _source(t, p)
-    if t == "Integrator":
-        ic = np.atleast_1d(np.asarray(p["initial_condition"], dtype=float))
-        icx = num(ic[0]) if ic.size == 1 else "[" + ", ".join(num(v) for v in ic) + "]"
-        return r"$\frac{1}{s}$", f"IC = ${icx}$"
-    if t == "Gain":
-        return (f"${num(p['gain'])}$" if np.ndim(p["gain"]) == 0 else "$K$"), ""
-    if t == "Transfer Fcn":
-        return rf"$\frac{{{poly(p['numerator'])}}}{{{poly(p['denominator'])}}}$", ""
-    if t == "State-Space":
-        return "$\\dot{x} = Ax+Bu$\n$y = Cx+Du$", ""
-    if t == "Fcn":
-        return math_expr(p["expression"]), ""
-    if t == "Math Function":
-        f = p["function"]
-        return (_MATH_FUNCTION.get(f) or f"$u^{{{num(p['exponent'])}}}$"), ""
-    if t == "Saturation":
-        return "Saturation", f"$[{num(p['lower_limit'])}, {num(p['upper_limit'])}]$"
-    if t == "Dead Zone":
-        return "Dead Zone", f"$[{num(p['start'])}, {num(p['end'])}]$"
-    if t == "Sign":
-        return "sgn", ""
-    if t == "Abs":
-        return "$|u|$", ""
-    if t == "Coulomb & Viscous Friction":
-        return ("Coulomb &\nviscous",
-                f"offset ${num(p['offset'])}$, gain ${num(p['gain'])}$")
-    if t == "Derivative":
-        return r"$\frac{du}{dt}$", ""
-    if t == "Product":
-        return ("$\\times$" if "/" not in p["inputs"] else ""), ""
-    if t == "Scope":
-        return "Scope", ""
-    if t == "To Workspace":
-        return p["variable_name"], "To Workspace"
-    if t == "Subsystem":
-        return p["diagram"].title or "Subsystem", ""
-    if t in ("Inport", "Outport"):
-        return str(p["port"]), ""
-    return "", ""          # Sum, Mux, Demux, Manual Switch: drawn, not written

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from .layout import FONT_ICON, FONT_PORT, R_SUM, BlockLayout, measure, text
+from .geometry import FONT_ICON, FONT_PORT, R_SUM, BlockLayout, measure, text
 
 
 def _gain(bl: BlockLayout, icon: str) -> None:
@@ -74,32 +74,43 @@ def _scope(bl: BlockLayout) -> None:
 
 def _subsystem(bl: BlockLayout, b, icon: str) -> None:
     """The title in the middle, each port's name inside the box by its port."""
-    from .layout import _port_names
-
     bl.texts.append(text(bl.x, bl.y, icon, FONT_ICON, owner=bl.name))
     for ports, kind in ((bl.inputs, "Inport"), (bl.outputs, "Outport")):
-        for port, name in zip(ports, _port_names(b, kind)):
+        for port, name in zip(ports, b.params["diagram"].port_names(kind)):
             t = text(0.0, port.y, name, FONT_PORT, "#333333", bl.name)
             inward = -1.0 if port.side == "E" else 1.0
             t.x = port.x + inward * (0.08 + t.w / 2)
             bl.texts.append(t)
 
 
-def decorate(bl: BlockLayout, b, icon: str) -> None:
-    """Fill the icon of block ``b`` placed as ``bl``."""
-    t = b.type
-    if t == "Gain":
-        _gain(bl, icon)
-    elif t == "Sum":
-        _sum_signs(bl, b.params["signs"])
-    elif t == "Product":
-        _product(bl, b.params["inputs"], icon)
-    elif t == "Manual Switch":
-        _switch(bl, b.params["position"])
-    elif t == "Scope":
-        _scope(bl)
-    elif t == "Subsystem":
-        _subsystem(bl, b, icon)
-    elif icon:
+def _written(bl: BlockLayout, b, icon: str) -> None:
+    """The icon text in the middle (a fraction a little larger)."""
+    if icon:
         size = FONT_ICON + (2 if "frac" in icon else 0)
         bl.texts.append(text(bl.x, bl.y, icon, size, owner=bl.name))
+
+
+def _drawn(bl: BlockLayout, b, icon: str) -> None:
+    """Nothing written: the shape is the icon (Mux, Demux)."""
+
+
+#: Block type -> the function filling its icon, ``(placed block, block, icon text)``
+#: (a test checks it covers every block type).
+ICONS = {
+    "Gain": lambda bl, b, icon: _gain(bl, icon),
+    "Sum": lambda bl, b, icon: _sum_signs(bl, b.params["signs"]),
+    "Product": lambda bl, b, icon: _product(bl, b.params["inputs"], icon),
+    "Manual Switch": lambda bl, b, icon: _switch(bl, b.params["position"]),
+    "Scope": lambda bl, b, icon: _scope(bl),
+    "Subsystem": _subsystem, "Mux": _drawn, "Demux": _drawn,
+    **{t: _written for t in ("Constant", "Clock", "Step", "Pulse Generator",
+                             "Sine Wave", "Ramp", "Fcn", "Math Function", "Sign", "Abs",
+                             "Saturation", "Dead Zone", "Coulomb & Viscous Friction",
+                             "Integrator", "Transfer Fcn", "State-Space", "Derivative",
+                             "To Workspace", "Inport", "Outport")},
+}
+
+
+def decorate(bl: BlockLayout, b, icon: str) -> None:
+    """Fill the icon of block ``b`` placed as ``bl``."""
+    ICONS[b.type](bl, b, icon)

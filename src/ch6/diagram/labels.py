@@ -10,7 +10,7 @@ other wins (above a horizontal segment, near its middle, is preferred).
 
 from __future__ import annotations
 
-from .layout import FONT_LABEL, LABEL_COLOR, BlockLayout, Text, WireLayout, text
+from .geometry import FONT_LABEL, LABEL_COLOR, BlockLayout, Text, WireLayout, text
 
 GAP = 0.07            # between a label and its wire
 STEP = 0.125          # between candidate places along a segment

@@ -6,150 +6,31 @@ widest block of a column, the text under a block, the channels for the wires bet
 columns), then routes the wires (:mod:`ch6.diagram.route`) and places the signal
 labels (:mod:`ch6.diagram.labels`). The result, a :class:`Layout`, holds only numbers
 and strings (drawing units, y up), so that the renderer, the lint and an exporter read
-the same geometry.
+the same geometry (:mod:`ch6.diagram.geometry`, whose names are also importable from
+here).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from functools import lru_cache
-import math
+from dataclasses import dataclass
 
-from .glyphs import glyph
 
-#: Inches per drawing unit, and points per unit: the picture is drawn at this scale.
-INCH_PER_UNIT = 0.4
-PT_PER_UNIT = 72 * INCH_PER_UNIT
-#: The routing grid: ports, block centres and wires lie on it.
-GRID = 0.25
-#: Font sizes (points): block icons, names and parameters under blocks, wire labels.
-FONT_ICON, FONT_NAME, FONT_LABEL, FONT_PORT = 10.0, 9.0, 10.0, 9.0
-PORT_PITCH = 2 * GRID          # between neighbouring ports of a block
-R_SUM = 0.3                    # radius of a round Sum
+from .blocktypes import DiagramError, glyph
+from .geometry import (FONT_ICON, FONT_NAME, FONT_PORT, GRID, NAME_COLOR, PARAM_COLOR,
+                       PORT_PITCH, R_SUM, BlockLayout, Layout, Port, Text, WireLayout,
+                       measure, snap, text, up)
+from .icons import decorate
+from .labels import place_labels
+from .route import route
+
+__all__ = ["layout", "SIZES", "Layout", "BlockLayout", "WireLayout", "Text", "Port",
+           "measure", "text", "snap", "GRID"]
+
 RECT_SUM = 0.75                # width of a rectangular Sum (inputs on one side)
 CHANNEL = 1.5                  # least space between the blocks of neighbouring columns
 ROW_PITCH = 2.0                # least distance between rows one hint apart
 ROW_GAP = 0.75                 # least space between blocks stacked in one column
 GAIN_MAX_W = 2.5               # widest Gain triangle; a longer value is drawn as -K-
-NAME_COLOR, PARAM_COLOR, LABEL_COLOR = "#555555", "#333333", "#1f3f7a"
-
-
-class _Centred:
-    """A thing placed by its centre (x, y) and size (w, h)."""
-
-    @property
-    def box(self) -> tuple[float, float, float, float]:
-        """(left, bottom, right, top)."""
-        return (self.x - self.w / 2, self.y - self.h / 2,
-                self.x + self.w / 2, self.y + self.h / 2)
-
-
-@dataclass
-class Text(_Centred):
-    """A text centred at (x, y), ``w`` by ``h`` drawing units at ``size`` points."""
-
-    x: float
-    y: float
-    text: str
-    size: float
-    w: float
-    h: float
-    color: str = "black"
-    owner: str = ""            # the block or signal it belongs to
-
-
-@dataclass
-class Port:
-    x: float
-    y: float
-    side: str                  # the side of the block it is on: W, E, N or S
-
-
-@dataclass
-class BlockLayout(_Centred):
-    """A placed block: centre, size, shape, ports, and what is in and under it."""
-
-    name: str
-    type: str
-    x: float
-    y: float
-    w: float
-    h: float
-    shape: str                 # box, round, triangle, circle, bar
-    flip: bool
-    inputs: list[Port]
-    outputs: list[Port]
-    texts: list[Text] = field(default_factory=list)       # in the icon
-    captions: list[Text] = field(default_factory=list)    # name and parameters under it
-    lines: list[list[tuple[float, float]]] = field(default_factory=list)  # icon lines
-    marks: list[tuple[float, float]] = field(default_factory=list)        # contacts
-
-
-@dataclass
-class WireLayout:
-    """One wire: output port ``src:src_port`` to input port ``dst:dst_port``. Its
-    polyline runs from the output port to the input port (a wire that branches off
-    another of the same signal repeats the shared part); the arrowhead is at the end."""
-
-    src: str
-    src_port: int
-    dst: str
-    dst_port: int
-    points: list[tuple[float, float]]
-
-    @property
-    def signal(self) -> str:
-        return f"{self.src}:{self.src_port}"
-
-
-@dataclass
-class Layout:
-    title: str
-    blocks: dict[str, BlockLayout]
-    wires: list[WireLayout]
-    dots: list[tuple[float, float]]          # branch points
-    labels: list[Text]                        # signal labels (owner: the signal)
-    bounds: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
-
-    @property
-    def width_in(self) -> float:
-        return (self.bounds[2] - self.bounds[0]) * INCH_PER_UNIT
-
-    @property
-    def height_in(self) -> float:
-        return (self.bounds[3] - self.bounds[1]) * INCH_PER_UNIT
-
-
-# -- text sizes ------------------------------------------------------------------------
-@lru_cache(maxsize=4096)
-def measure(text: str, size: float) -> tuple[float, float]:
-    """Width and height (drawing units) of ``text`` set at ``size`` points, as
-    matplotlib sets it (mathtext between dollars); lines split at newlines."""
-    from matplotlib.font_manager import FontProperties
-    from matplotlib.textpath import text_to_path
-
-    prop = FontProperties(family="DejaVu Sans", size=size)
-    w = h = 0.0
-    for line in text.split("\n"):
-        lw, lh, _ = text_to_path.get_text_width_height_descent(
-            line, prop, ismath="$" in line)
-        w = max(w, float(lw))
-        h += max(float(lh), 0.95 * size) + 0.25 * size
-    return w / PT_PER_UNIT, h / PT_PER_UNIT
-
-
-def text(x: float, y: float, s: str, size: float, color: str = "black",
-         owner: str = "") -> Text:
-    w, h = measure(s, size)
-    return Text(x, y, s, size, w, h, color, owner)
-
-
-def _up(v: float, step: float) -> float:
-    return math.ceil(v / step - 1e-9) * step
-
-
-def snap(v: float) -> float:
-    return round(v / GRID) * GRID
 
 
 # -- block sizes -----------------------------------------------------------------------
@@ -164,51 +45,83 @@ class _Size:
     half_w: float = 0.0       # half the width taken, captions included
 
 
-def _port_names(b, kind: str) -> list[str]:
-    inner = b.params["diagram"]._blocks.values()
-    ports = sorted((ib for ib in inner if ib.type == kind),
-                   key=lambda ib: ib.params["port"])
-    return [ib.shown_name for ib in ports]
-
-
 def _gain_size(icon: str, tw: float, th: float) -> _Size:
     """A Gain's triangle: its value fits where the triangle is still th/2 + 0.04 high
     each side."""
-    h = _up(max(1.0, th + 0.5), 2 * GRID)
-    return _Size(_up(max(1.0, (0.1 + tw) / (1 - (th + 0.1) / h)), GRID), h,
+    h = up(max(1.0, th + 0.5), 2 * GRID)
+    return _Size(up(max(1.0, (0.1 + tw) / (1 - (th + 0.1) / h)), GRID), h,
                  "triangle", icon, "")
+
+
+def _rect_sum(n_in: int) -> _Size:
+    return _Size(RECT_SUM, up(max(1.0, n_in * PORT_PITCH), 2 * GRID), "box", "", "")
+
+
+# Each sizing function: (block, icon, caption, icon text width and height, height of
+# the ports) -> (size, caption).
+def _sum(b, icon, caption, tw, th, ports_h):
+    if b.n_in > 3:
+        return _rect_sum(b.n_in), caption
+    return _Size(2 * R_SUM, 2 * R_SUM, "circle", "", ""), caption
+
+
+def _bar(b, icon, caption, tw, th, ports_h):
+    return _Size(0.15, up(max(1.0, ports_h), 2 * GRID), "bar", "", ""), caption
+
+
+def _port(b, icon, caption, tw, th, ports_h):
+    return _Size(0.75, 0.5, "round", icon, ""), caption
+
+
+def _gain(b, icon, caption, tw, th, ports_h):
+    s = _gain_size(icon, tw, th)
+    if s.w > GAIN_MAX_W:
+        # Simulink's -K-: the value does not fit a triangle of the usual size, so
+        # the triangle says -K- and the value is written under the block
+        caption = "K = " + icon.strip("$").replace("{-}", "-").replace("-", "\u2212")
+        s = _gain_size("-K-", *measure("-K-", FONT_ICON))
+    return s, caption
+
+
+def _subsystem(b, icon, caption, tw, th, ports_h):
+    inner = b.params["diagram"]
+    side = [measure(x, FONT_PORT)[0] for x in inner.port_names("Inport")] or [0.0]
+    out = [measure(x, FONT_PORT)[0] for x in inner.port_names("Outport")] or [0.0]
+    w = up(max(2.0, tw + max(side) + max(out) + 0.7), GRID)
+    return _Size(w, up(max(1.0, ports_h, th + 0.4), 2 * GRID), "box", icon, ""), caption
+
+
+def _box(b, icon, caption, tw, th, ports_h, w=None):
+    """A rectangle around its icon text (a Divide's a little wider, for its x and
+    ÷ marks), or ``w`` wide."""
+    extra = 0.3 if b.type == "Product" and "/" in b.params["inputs"] else 0.0
+    w = max(1.0, tw + 0.5 + extra) if w is None else w
+    return _Size(up(w, GRID), up(max(1.0, ports_h, th + 0.4), 2 * GRID), "box", icon,
+                 caption), caption
+
+
+def _wide(w: float):
+    return lambda *args: _box(*args, w=w)
+
+
+#: Block type -> its sizing function (a test checks it covers every block type).
+SIZES = {
+    "Sum": _sum, "Mux": _bar, "Demux": _bar, "Inport": _port, "Outport": _port,
+    "Gain": _gain, "Subsystem": _subsystem, "Manual Switch": _wide(1.25),
+    "Scope": _wide(1.5),
+    **{t: _box for t in ("Constant", "Clock", "Step", "Pulse Generator", "Sine Wave",
+                         "Ramp", "Product", "Fcn", "Math Function", "Sign", "Abs",
+                         "Saturation", "Dead Zone", "Coulomb & Viscous Friction",
+                         "Integrator", "Transfer Fcn", "State-Space", "Derivative",
+                         "To Workspace")},
+}
 
 
 def _size(b) -> _Size:
     icon, caption = glyph(b)
-    t, n = b.type, max(b.n_in, b.n_out, 1)
     tw, th = measure(icon, FONT_ICON) if icon else (0.0, 0.0)
-    ports_h = n * PORT_PITCH
-    if t == "Sum" and b.n_in > 3:
-        s = _Size(RECT_SUM, _up(max(1.0, ports_h), 2 * GRID), "box", "", "")
-    elif t == "Sum":
-        s = _Size(2 * R_SUM, 2 * R_SUM, "circle", "", "")
-    elif t in ("Mux", "Demux"):
-        s = _Size(0.15, _up(max(1.0, ports_h), 2 * GRID), "bar", "", "")
-    elif t in ("Inport", "Outport"):
-        s = _Size(0.75, 0.5, "round", icon, "")
-    elif t == "Gain":
-        s = _gain_size(icon, tw, th)
-        if s.w > GAIN_MAX_W:
-            # Simulink's -K-: the value does not fit a triangle of the usual size, so
-            # the triangle says -K- and the value is written under the block
-            caption = "K = " + icon.strip("$").replace("{-}", "-").replace("-", "\u2212")
-            s = _gain_size("-K-", *measure("-K-", FONT_ICON))
-    elif t == "Subsystem":
-        side = [measure(x, FONT_PORT)[0] for x in _port_names(b, "Inport")] or [0.0]
-        out = [measure(x, FONT_PORT)[0] for x in _port_names(b, "Outport")] or [0.0]
-        w = _up(max(2.0, tw + max(side) + max(out) + 0.7), GRID)
-        s = _Size(w, _up(max(1.0, ports_h, th + 0.4), 2 * GRID), "box", icon, "")
-    else:
-        extra = 0.3 if t == "Product" and "/" in b.params["inputs"] else 0.0
-        w = {"Manual Switch": 1.25, "Scope": 1.5}.get(t, max(1.0, tw + 0.5 + extra))
-        s = _Size(_up(w, GRID), _up(max(1.0, ports_h, th + 0.4), 2 * GRID), "box",
-                  icon, caption)
+    ports_h = max(b.n_in, b.n_out, 1) * PORT_PITCH
+    s, caption = SIZES[b.type](b, icon, caption, tw, th, ports_h)
     s.caption = caption
     name_w, name_h = measure(b.shown_name, FONT_NAME) if _named(b) else (0.0, 0.0)
     cap_w, cap_h = measure(caption, FONT_NAME) if caption else (0.0, 0.0)
@@ -238,7 +151,7 @@ def _columns(blocks, sizes, hint) -> dict[str, float]:
                 if ca < c and abs(ra - hint[b.name][1]) < 1 - 1e-9:
                     x = max(x, xs[ca] + sizes[a.name].half_w + CHANNEL * (c - ca)
                             + sizes[b.name].half_w)
-        xs[c] = _up(x, GRID)
+        xs[c] = up(x, GRID)
     return {b.name: xs[hint[b.name][0]] for b in blocks}
 
 
@@ -259,7 +172,7 @@ def _rows(blocks, sizes, hint, x) -> dict[str, float]:
                     floor = (ys[hint[a.name][1]] - sa.h / 2 - sa.below - ROW_GAP
                              - sb.h / 2)
                     y = min(y, floor)
-        ys[r] = -_up(-y, GRID)
+        ys[r] = -up(-y, GRID)
         placed += members
     return {b.name: ys[hint[b.name][1]] for b in blocks}
 
@@ -290,8 +203,6 @@ def _sum_sides(b, wires, hint) -> list[str] | None:
 
 
 def _block(b, s: _Size, cx: float, cy: float, sides: list[str] | None) -> BlockLayout:
-    from .icons import decorate
-
     left, right = cx - s.w / 2, cx + s.w / 2
     in_x, out_x = (right, left) if b.flip else (left, right)
     in_side, out_side = ("E", "W") if b.flip else ("W", "E")
@@ -316,10 +227,6 @@ def _block(b, s: _Size, cx: float, cy: float, sides: list[str] | None) -> BlockL
 
 def layout(diagram) -> Layout:
     """Place, route and label ``diagram`` (see the module docstring)."""
-    from .blocktypes import DiagramError
-    from .labels import place_labels
-    from .route import route
-
     blocks = list(diagram._blocks.values())
     if not blocks:
         raise DiagramError("an empty diagram cannot be drawn: add blocks first")
@@ -331,8 +238,7 @@ def layout(diagram) -> Layout:
         if sizes[b.name].shape == "circle":
             sides[b.name] = _sum_sides(b, diagram._wires, hint)
             if sides[b.name] is None:        # Simulink's rectangular Sum
-                sizes[b.name] = _Size(RECT_SUM, _up(max(1.0, b.n_in * PORT_PITCH),
-                                                    2 * GRID), "box", "", "")
+                sizes[b.name] = _rect_sum(b.n_in)
     x = _columns(blocks, sizes, hint)
     y = _rows(blocks, sizes, hint, x)
     placed = {b.name: _block(b, sizes[b.name], x[b.name], y[b.name], sides.get(b.name))

@@ -27,9 +27,8 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
-from .blocktypes import DiagramError
-from .layout import Layout
-from .render import ARROW_LEN
+from .base import DiagramError
+from .geometry import ARROW_LEN, GRID, Layout
 
 STRICT = os.environ.get("CH6_DIAGRAM_LINT", "strict").strip().lower() != "off"
 BOOK_PX = 720.0
@@ -212,8 +211,6 @@ def _same(p, q) -> bool:
 
 
 def _dots(lay: Layout, out: list[str]) -> None:
-    from .layout import GRID
-
     wires = lay.wires
     for i, w in enumerate(wires):
         for v in wires[i + 1:]:

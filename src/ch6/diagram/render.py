@@ -1,4 +1,4 @@
-"""Rendering: a :class:`~ch6.diagram.layout.Layout` drawn with matplotlib, SVG or PNG.
+"""Rendering: a :class:`~ch6.diagram.geometry.Layout` drawn with matplotlib, SVG or PNG.
 
 Nothing is placed here: every position comes from the layout. The SVG keeps text as
 text (``svg.fonttype: none``: sharp at any zoom, searchable) and is byte-stable: a
@@ -11,10 +11,9 @@ import io
 import re
 from functools import lru_cache
 
-from .layout import INCH_PER_UNIT, Layout
+from .geometry import ARROW_HALF, ARROW_LEN, INCH_PER_UNIT, Layout
 
 LINE = 1.0                        # line width, points
-ARROW_LEN, ARROW_HALF = 0.2, 0.075
 DOT = 0.065
 SUBSYSTEM_FILL = "#eef3fb"
 EPS = 1e-9

@@ -23,7 +23,7 @@ import heapq
 import math
 from collections import defaultdict
 
-from .layout import GRID, BlockLayout, WireLayout
+from .geometry import GRID, BlockLayout, WireLayout
 
 DIRS = ((1, 0), (0, 1), (-1, 0), (0, -1))      # E N W S
 STUB_OUT, STUB_IN = 0.2, 0.35                   # least stub lengths (drawing units)

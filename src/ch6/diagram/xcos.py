@@ -1,6 +1,6 @@
 """Xcos export: a :class:`~ch6.diagram.Diagram` written as a Scilab Xcos model (``.zcos``).
 
-Each Simulink block type maps to its Xcos palette block (:data:`XCOS_TWINS`, one small
+Each Simulink block type maps to its Xcos palette block (:data:`XCOS_BLOCKS`, one small
 function per type below: the interface function, its dialog expressions ``exprs`` and
 the model fields the interface function would compute from them). The canvas keeps the
 book's layout (:meth:`Diagram.layout`, 40 pixels per drawing unit). Every Scope input
@@ -13,18 +13,19 @@ book's layout (:meth:`Diagram.layout`, 40 pixels per drawing unit). Every Scope 
 
 Setup: final time ``t_end`` and Xcos's fixed-step solver "Runge-Kutta 4(5)" (solver 6;
 the step is the "maximum step size" ``h``): the classical fourth-order Runge-Kutta
-method, Simulink's ode4 (``tests/test_xcos.py`` finds Scilab's runs equal to ODE4's to
-round-off). Xcos's other fixed-step solvers are Dormand-Prince 4(5) and implicit ones. Zero-crossing detection is off in every block that
-offers it (Saturation, Sign, Abs, Fcn, ...), as fixed-step Simulink has none: a switch
-takes effect inside a step, as it does under ODE4. Xcos still stops the integrator at
-events (a Step's step time, a Pulse Generator's edges, the samples of To Workspace).
+method, Simulink's ode4 (``tests/diagram/test_xcos.py`` finds Scilab's runs equal to
+ODE4's to round-off). Xcos's other fixed-step solvers are Dormand-Prince 4(5) and
+implicit ones. Zero-crossing detection is off in every block that offers it
+(Saturation, Sign, Abs, Fcn, ...), as fixed-step Simulink has none: a switch takes
+effect inside a step, as it does under ODE4. Xcos still stops the integrator at events
+(a Step's step time, a Pulse Generator's edges, the samples of To Workspace).
 
-Only the standard library (zipfile, XML escaping) and numpy are used: no Scilab is
-needed to export. Xcos re-evaluates
-every block from its ``exprs`` when a simulation starts (``do_eval``), so what runs is
-what the block dialogs show. The ``.zcos`` is a zip of ``mimetype``, ``content.xml`` (the
-diagram, values written inline), an empty ``dictionary/dictionary.ser`` (Scilab 6.1's reader
-loops forever without that entry; inline values need no dictionary) and ``META-INF/manifest.xml``.
+Only the standard library (zipfile, XML escaping), numpy and ``ch6`` are used: no
+Scilab is needed to export. Xcos re-evaluates every block from its ``exprs`` when a
+simulation starts (``do_eval``), so what runs is what the block dialogs show. The
+``.zcos`` is a zip of ``mimetype``, ``content.xml`` (the diagram, values written
+inline), an empty ``dictionary/dictionary.ser`` (Scilab 6.1's reader loops forever
+without that entry; inline values need no dictionary) and ``META-INF/manifest.xml``.
 """
 
 from __future__ import annotations
@@ -39,7 +40,9 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .blocktypes import Block, DiagramError
+from ..lti import StateSpace
+from .base import DiagramError
+from .blocktypes import Block
 from .description import plain
 
 #: Pixels per drawing unit of :mod:`ch6.diagram.layout` on the Xcos canvas.
@@ -327,7 +330,7 @@ def x_math(b: Block, ctx) -> XBlock:
         return XBlock("SQRT", "mat_sqrt", exprs=["1"], ins=[(-1, -2)], outs=[(-1, -2)])
     if f in _MATH_EXPR:
         return _expression(_MATH_EXPR[f])
-    raise XcosError(f"Math Function {b.name!r}: no Xcos twin for {f!r}")
+    raise XcosError(f"Math Function {b.name!r}: no Xcos block for {f!r}")
 
 
 def x_saturation(b: Block, ctx) -> XBlock:
@@ -367,7 +370,6 @@ def _lti(ss, x0) -> dict:
 
 
 def x_tf(b: Block, ctx) -> XBlock:
-    from ..lti import StateSpace
     ss = StateSpace.from_tf(b.params["numerator"], b.params["denominator"])
     return XBlock("CLR", "csslti4", exprs=[poly(b.params["numerator"]),
                                            poly(b.params["denominator"])],
@@ -375,7 +377,6 @@ def x_tf(b: Block, ctx) -> XBlock:
 
 
 def x_ss(b: Block, ctx) -> XBlock:
-    from ..lti import StateSpace
     p = b.params
     ss = StateSpace(p["A"], p["B"], p["C"], p["D"])
     x0 = (np.zeros(ss.n_states) if p["initial_conditions"] is None
@@ -497,8 +498,9 @@ def x_subsystem(b: Block, ctx) -> XBlock:
                   ins=_inh(b.n_in), outs=_inh(b.n_out), child=child, tag="SuperBlock")
 
 
-#: Simulink block type -> (its Xcos twin, in words for the book; the mapping function).
-XCOS_TWINS: dict[str, tuple[str, Callable]] = {
+#: Simulink block type -> (its Xcos block, in words for the book; the mapping function).
+#: A test checks it covers every block type.
+XCOS_BLOCKS: dict[str, tuple[str, Callable]] = {
     "Constant": ("CONST_m", x_constant),
     "Clock": ("TIME_f", x_clock),
     "Step": ("STEP_FUNCTION (a STEP in a superblock)", x_step),
@@ -532,11 +534,11 @@ XCOS_TWINS: dict[str, tuple[str, Callable]] = {
 }
 
 
-def twin(block_type: str) -> str:
-    """The Xcos twin of a Simulink block type, in words (for the book's index)."""
-    if block_type not in XCOS_TWINS:
+def xcos_block(block_type: str) -> str:
+    """The Xcos block of a Simulink block type, in words (for the book's index)."""
+    if block_type not in XCOS_BLOCKS:
         raise XcosError(f"no Xcos mapping for the block type {block_type!r}")
-    return XCOS_TWINS[block_type][0]
+    return XCOS_BLOCKS[block_type][0]
 
 
 # -- signal names ------------------------------------------------------------------------
@@ -595,99 +597,127 @@ def _px(p, x_left: float, y_top: float) -> tuple[float, float]:
 
 
 def _convert(diagram, ctx: _Context) -> XDiagram:
-    lay = diagram.layout()
-    x_left, _, _, y_top = lay.bounds
-    xd = XDiagram(title=diagram.title)
-    index: dict[str, int] = {}
-    for b in diagram._blocks.values():
-        if b.type not in XCOS_TWINS:
-            raise XcosError(f"block {ctx.prefix}{b.name!r}: no Xcos mapping for the "
-                            f"block type {b.type!r}")
-        xb = XCOS_TWINS[b.type][1](b, ctx)
-        xb.label = b.shown_name
-        _geometry(lay, b.name, xb, y_top, x_left)
-        index[b.name] = len(xd.blocks)
-        xd.blocks.append(xb)
-    # each Scope input also to a To Workspace block, sampled at the step
-    dests: dict[tuple[str, int], list] = {}
-    labels: dict[tuple[str, int], str] = {}
-    for w, wl in zip(diagram._wires, lay.wires):
-        dests.setdefault((w.src, w.src_port), []).append(
-            ((index[w.dst], w.dst_port), wl.points))
-        if w.label:
-            labels[(w.src, w.src_port)] = w.label
-    used: set[str] = set()
-    for b in diagram._blocks.values():
-        if b.type == "To Workspace":          # sampled at the step, by its own clock
-            tb = xd.blocks[index[b.name]]
-            ctx.taps.append((b.params["variable_name"], f"{ctx.prefix}{b.name}", 1))
-            xd.blocks.append(_clock(ctx.h, tb.x + tb.w / 2 - 20, tb.y - 55))
-            xd.links.append(XLink((len(xd.blocks) - 1, 1), (index[b.name], 1),
-                                  event=True))
-        # a Scope's inputs, and at the top level an Outport's (a subsystem shown on
-        # its own), are also written to the workspace
-        if not (b.type == "Scope" or (b.type == "Outport" and not ctx.prefix)):
-            continue
-        si = index[b.name]
-        sb = xd.blocks[si]
+    return _Converter(diagram, ctx).run()
+
+
+class _Converter:
+    """One diagram (or subsystem) converted: its blocks placed as in the book's layout,
+    the To Workspace taps added, the wires linked (through splits where they branch)."""
+
+    def __init__(self, diagram, ctx: _Context) -> None:
+        self.diagram, self.ctx = diagram, ctx
+        self.lay = diagram.layout()
+        self.x_left, _, _, self.y_top = self.lay.bounds
+        self.xd = XDiagram(title=diagram.title)
+        self.index: dict[str, int] = {}
+        self.used: set[str] = set()
+
+    def px(self, p) -> tuple[float, float]:
+        return _px(p, self.x_left, self.y_top)
+
+    def add(self, xb: XBlock) -> int:
+        self.xd.blocks.append(xb)
+        return len(self.xd.blocks) - 1
+
+    def run(self) -> XDiagram:
+        self._blocks()
+        self._signals()
+        for b in self.diagram._blocks.values():
+            if b.type == "To Workspace":          # sampled at the step, by its own clock
+                tb = self.xd.blocks[self.index[b.name]]
+                self.ctx.taps.append((b.params["variable_name"],
+                                      f"{self.ctx.prefix}{b.name}", 1))
+                self._clocked(self.index[b.name], tb.x + tb.w / 2 - 20, tb.y - 55)
+            # a Scope's inputs, and at the top level an Outport's (a subsystem shown on
+            # its own), are also written to the workspace
+            if b.type == "Scope" or (b.type == "Outport" and not self.ctx.prefix):
+                self._taps(b)
+        self._links()
+        return self.xd
+
+    def _blocks(self) -> None:
+        for b in self.diagram._blocks.values():
+            if b.type not in XCOS_BLOCKS:
+                raise XcosError(f"block {self.ctx.prefix}{b.name!r}: no Xcos mapping for "
+                                f"the block type {b.type!r}")
+            xb = XCOS_BLOCKS[b.type][1](b, self.ctx)
+            xb.label = b.shown_name
+            _geometry(self.lay, b.name, xb, self.y_top, self.x_left)
+            self.index[b.name] = self.add(xb)
+
+    def _signals(self) -> None:
+        """Each output port -> the (input port, polyline) it feeds; its label."""
+        self.dests: dict[tuple[str, int], list] = {}
+        self.labels: dict[tuple[str, int], str] = {}
+        for w, wl in zip(self.diagram._wires, self.lay.wires):
+            self.dests.setdefault((w.src, w.src_port), []).append(
+                ((self.index[w.dst], w.dst_port), wl.points))
+            if w.label:
+                self.labels[(w.src, w.src_port)] = w.label
+
+    def _clocked(self, target: int, x: float, y: float) -> None:
+        """A SampleCLK at the step, at (x, y), firing block ``target``."""
+        ci = self.add(_clock(self.ctx.h, x, y))
+        self.xd.links.append(XLink((ci, 1), (target, 1), event=True))
+
+    def _taps(self, b) -> None:
+        si = self.index[b.name]
+        sb = self.xd.blocks[si]
         if b.type == "Scope":
-            xd.blocks.append(_clock(ctx.h, sb.x + sb.w / 2 - 20, sb.y - 55))
-            xd.links.append(XLink((len(xd.blocks) - 1, 1), (si, 1), event=True))
+            self._clocked(si, sb.x + sb.w / 2 - 20, sb.y - 55)
         for k in range(1, (b.n_in if b.type == "Scope" else 1) + 1):
-            w = next(w for w in diagram._wires if w.dst == b.name and w.dst_port == k)
-            var = variable_name(labels.get((w.src, w.src_port)),
-                                f"{w.src}_{w.src_port}" if w.src_port > 1 else w.src)
-            while var in used:
-                var += "_"
-            used.add(var)
-            ctx.taps.append((var, f"{ctx.prefix}{b.name}", k))
-            # a To Workspace right of the Scope, its clock above it, fed through a
-            # split on the Scope's input wire, routed below the Scope
-            tw = tows(var, ctx.buffer)
-            tw.label = var
-            tw.x = sb.x + sb.w + 60 + 10 * b.n_in
-            tw.y = sb.y + 55 + (k - 1) * 100
-            ti = len(xd.blocks)
-            xd.blocks.append(tw)
-            xd.blocks.append(_clock(ctx.h, tw.x + tw.w / 2 - 20, tw.y - 55))
-            xd.links.append(XLink((ti + 1, 1), (ti, 1), event=True))
-            port = lay.blocks[b.name].inputs[k - 1]
-            tap_at = (port.x - 0.25 * (b.n_in - k + 1), port.y)
-            xs, ys = _px(tap_at, x_left, y_top)
-            sp = _split(xs, ys, 2)
-            spi = len(xd.blocks)
-            xd.blocks.append(sp)
-            ds = dests[(w.src, w.src_port)]
-            j = next(j for j, (dst, _) in enumerate(ds) if dst == (si, k))
-            pts = list(ds[j][1])
-            ds[j] = ((spi, 1), pts[:-1] + [tap_at])
-            xd.links.append(XLink((spi, 1), (si, k)))
-            below = sb.y + sb.h + 12 * k
-            x_in = tw.x - 10 * k
-            xd.links.append(XLink((spi, 2), (ti, 1), [(xs, below), (x_in, below),
-                                                      (x_in, tw.y + tw.h / 2)]))
-    # wires; an output feeding several inputs goes through a SPLIT_f
-    for (src, sp), ds in dests.items():
-        s = (index[src], sp)
-        if len(ds) == 1:
-            (dst, pts), = ds
-            xd.links.append(XLink(s, dst, [_px(p, x_left, y_top)
-                                           for p in (pts or [])[1:-1]]))
-            continue
-        polys = [pts for _, pts in ds if pts]
-        split_at = _branch_point(polys)
-        si = len(xd.blocks)
-        xd.blocks.append(_split(*_px(split_at, x_left, y_top), len(ds)))
-        first = polys[0] if polys else []
-        k0 = first.index(split_at) if split_at in first else 0
-        xd.links.append(XLink(s, (si, 1), [_px(q, x_left, y_top)
-                                           for q in first[1:k0]]))
-        for k, (dst, pts) in enumerate(ds, start=1):
-            mid = []
-            if pts and split_at in pts:
-                mid = [_px(q, x_left, y_top) for q in pts[pts.index(split_at) + 1:-1]]
-            xd.links.append(XLink((si, k), dst, mid))
-    return xd
+            self._tap(b, si, sb, k)
+
+    def _tap(self, b, si: int, sb: XBlock, k: int) -> None:
+        """Input ``k`` of sink ``b`` also to a To Workspace right of it, its clock above
+        it, fed through a split on the input wire, routed below the sink."""
+        w = next(w for w in self.diagram._wires if w.dst == b.name and w.dst_port == k)
+        var = variable_name(self.labels.get((w.src, w.src_port)),
+                            f"{w.src}_{w.src_port}" if w.src_port > 1 else w.src)
+        while var in self.used:
+            var += "_"
+        self.used.add(var)
+        self.ctx.taps.append((var, f"{self.ctx.prefix}{b.name}", k))
+        tw = tows(var, self.ctx.buffer)
+        tw.label = var
+        tw.x = sb.x + sb.w + 60 + 10 * b.n_in
+        tw.y = sb.y + 55 + (k - 1) * 100
+        ti = self.add(tw)
+        self._clocked(ti, tw.x + tw.w / 2 - 20, tw.y - 55)
+        port = self.lay.blocks[b.name].inputs[k - 1]
+        tap_at = (port.x - 0.25 * (b.n_in - k + 1), port.y)
+        xs, ys = self.px(tap_at)
+        spi = self.add(_split(xs, ys, 2))
+        ds = self.dests[(w.src, w.src_port)]
+        j = next(j for j, (dst, _) in enumerate(ds) if dst == (si, k))
+        pts = list(ds[j][1])
+        ds[j] = ((spi, 1), pts[:-1] + [tap_at])
+        self.xd.links.append(XLink((spi, 1), (si, k)))
+        below = sb.y + sb.h + 12 * k
+        x_in = tw.x - 10 * k
+        self.xd.links.append(XLink((spi, 2), (ti, 1), [(xs, below), (x_in, below),
+                                                       (x_in, tw.y + tw.h / 2)]))
+
+    def _links(self) -> None:
+        """The wires; an output feeding several inputs goes through a SPLIT_f."""
+        for (src, sp), ds in self.dests.items():
+            s = (self.index[src], sp)
+            if len(ds) == 1:
+                (dst, pts), = ds
+                self.xd.links.append(XLink(s, dst, [self.px(p)
+                                                    for p in (pts or [])[1:-1]]))
+                continue
+            polys = [pts for _, pts in ds if pts]
+            split_at = _branch_point(polys)
+            si = self.add(_split(*self.px(split_at), len(ds)))
+            first = polys[0] if polys else []
+            k0 = first.index(split_at) if split_at in first else 0
+            self.xd.links.append(XLink(s, (si, 1), [self.px(q) for q in first[1:k0]]))
+            for k, (dst, pts) in enumerate(ds, start=1):
+                mid = []
+                if pts and split_at in pts:
+                    mid = [self.px(q) for q in pts[pts.index(split_at) + 1:-1]]
+                self.xd.links.append(XLink((si, k), dst, mid))
 
 
 def _split(x: float, y: float, n: int) -> XBlock:
@@ -785,65 +815,74 @@ def _diagram_xml(xd: XDiagram, ids: _Ids, root_id: str, layer_id: str) -> list[s
                       f'<mxCell id="{layer_id}" parent="{root_id}"/>']
     ports: list[dict] = []
     for xb in xd.blocks:
-        bid = ids()
-        style = xb.iface + (";flip=true" if xb.flip else "")
-        value = f' value={quoteattr(xb.label)}' if xb.label else ""
-        out.append(
-            f'<{xb.tag} id="{bid}" parent="{layer_id}" interfaceFunctionName="{xb.iface}"'
-            f' blockType="{xb.blocktype}" dependsOnU="{int(xb.dep_ut[0])}"'
-            f' dependsOnT="{int(xb.dep_ut[1])}" simulationFunctionName="{xb.sim}"'
-            f' simulationFunctionType="{_SIMTYPE[xb.simtype]}" style="{style}"{value}>')
-        out.append(_strings("exprs", xb.exprs))
-        out.append(_double("realParameters", xb.rpar))
-        out.append(_int("integerParameters", xb.ipar))
-        out.append('<Array as="objectsParameters" scilabClass="ScilabList"/>')
-        out.append(_int("nbZerosCrossing", [xb.nzcross]))
-        out.append(_int("nmode", [xb.nmode]))
-        out.append(_double("state", xb.state))
-        out.append(_double("dState", xb.dstate))
-        out.append('<Array as="oDState" scilabClass="ScilabList"/>')
-        out.append('<Array as="equations" scilabClass="ScilabList"/>')
-        out.append(f'<mxGeometry as="geometry" x="{_f(xb.x)}" y="{_f(xb.y)}" '
-                   f'width="{_f(xb.w)}" height="{_f(xb.h)}"/>')
-        if xb.child is not None:
-            r2, l2 = ids(), ids()
-            ctx_lines = getattr(xb.child, "context", [])
-            ctx_xml = "".join(f'<add value={quoteattr(c)}/>' for c in ctx_lines)
-            out.append(f'<SuperBlockDiagram as="child" background="-1" gridEnabled="1" '
-                       f'title={quoteattr(xb.child.title)}>'
-                       f'<Array as="context" scilabClass="String[]">{ctx_xml}</Array>'
-                       f'<mxGraphModel as="model"><root>')
-            out += _diagram_xml(xb.child, ids, r2, l2)
-            out.append(f'</root></mxGraphModel><mxCell as="defaultParent" id="{l2}" '
-                       f'parent="{r2}"/></SuperBlockDiagram>')
-        out.append(f"</{xb.tag}>")
-        pd = {"in": [], "out": [], "ein": [], "eout": []}
-        for k, size in enumerate(xb.ins, start=1):
-            pid = ids()
-            pd["in"].append(pid)
-            out.append(_port_xml("ExplicitInputPort", pid, bid, k, size))
-        for k, size in enumerate(xb.outs, start=1):
-            pid = ids()
-            pd["out"].append(pid)
-            out.append(_port_xml("ExplicitOutputPort", pid, bid, k, size))
-        for k in range(1, xb.evtin + 1):
-            pid = ids()
-            pd["ein"].append(pid)
-            out.append(_port_xml("ControlPort", pid, bid, k, (1, 1)))
-        for k in range(1, xb.evtout + 1):
-            pid = ids()
-            pd["eout"].append(pid)
-            out.append(_port_xml("CommandPort", pid, bid, k, (1, 1)))
+        lines, pd = _block_xml(xb, ids, layer_id)
+        out += lines
         ports.append(pd)
     for ln in xd.links:
-        s = ports[ln.src[0]]["eout" if ln.event else "out"][ln.src[1] - 1]
-        d = ports[ln.dst[0]]["ein" if ln.event else "in"][ln.dst[1] - 1]
-        tag = "CommandControlLink" if ln.event else "ExplicitLink"
-        pts = "".join(f'<mxPoint x="{_f(x)}" y="{_f(y)}"/>' for x, y in ln.points)
-        out.append(f'<{tag} id="{ids()}" parent="{layer_id}" source="{s}" target="{d}" '
-                   f'style="" value=""><mxGeometry as="geometry"><Array as="points">'
-                   f'{pts}</Array></mxGeometry></{tag}>')
+        out.append(_link_xml(ln, ports, ids, layer_id))
     return out
+
+
+def _block_xml(xb: XBlock, ids: _Ids, layer_id: str) -> tuple[list[str], dict]:
+    """The XML of one block (a superblock's contents included) and of its ports; the
+    ids of its ports by kind."""
+    bid = ids()
+    style = xb.iface + (";flip=true" if xb.flip else "")
+    value = f' value={quoteattr(xb.label)}' if xb.label else ""
+    out = [f'<{xb.tag} id="{bid}" parent="{layer_id}" interfaceFunctionName="{xb.iface}"'
+           f' blockType="{xb.blocktype}" dependsOnU="{int(xb.dep_ut[0])}"'
+           f' dependsOnT="{int(xb.dep_ut[1])}" simulationFunctionName="{xb.sim}"'
+           f' simulationFunctionType="{_SIMTYPE[xb.simtype]}" style="{style}"{value}>',
+           _strings("exprs", xb.exprs),
+           _double("realParameters", xb.rpar),
+           _int("integerParameters", xb.ipar),
+           '<Array as="objectsParameters" scilabClass="ScilabList"/>',
+           _int("nbZerosCrossing", [xb.nzcross]),
+           _int("nmode", [xb.nmode]),
+           _double("state", xb.state),
+           _double("dState", xb.dstate),
+           '<Array as="oDState" scilabClass="ScilabList"/>',
+           '<Array as="equations" scilabClass="ScilabList"/>',
+           f'<mxGeometry as="geometry" x="{_f(xb.x)}" y="{_f(xb.y)}" '
+           f'width="{_f(xb.w)}" height="{_f(xb.h)}"/>']
+    if xb.child is not None:
+        out += _child_xml(xb.child, ids)
+    out.append(f"</{xb.tag}>")
+    pd: dict[str, list[str]] = {"in": [], "out": [], "ein": [], "eout": []}
+    kinds = (("in", "ExplicitInputPort", xb.ins),
+             ("out", "ExplicitOutputPort", xb.outs),
+             ("ein", "ControlPort", [(1, 1)] * xb.evtin),
+             ("eout", "CommandPort", [(1, 1)] * xb.evtout))
+    for key, kind, sizes in kinds:
+        for k, size in enumerate(sizes, start=1):
+            pid = ids()
+            pd[key].append(pid)
+            out.append(_port_xml(kind, pid, bid, k, size))
+    return out, pd
+
+
+def _child_xml(child: XDiagram, ids: _Ids) -> list[str]:
+    """A superblock's contents (and its context, the masked parameters)."""
+    r2, l2 = ids(), ids()
+    ctx_lines = getattr(child, "context", [])
+    ctx_xml = "".join(f'<add value={quoteattr(c)}/>' for c in ctx_lines)
+    return ([f'<SuperBlockDiagram as="child" background="-1" gridEnabled="1" '
+             f'title={quoteattr(child.title)}>'
+             f'<Array as="context" scilabClass="String[]">{ctx_xml}</Array>'
+             f'<mxGraphModel as="model"><root>']
+            + _diagram_xml(child, ids, r2, l2)
+            + [f'</root></mxGraphModel><mxCell as="defaultParent" id="{l2}" '
+               f'parent="{r2}"/></SuperBlockDiagram>'])
+
+
+def _link_xml(ln: XLink, ports: list[dict], ids: _Ids, layer_id: str) -> str:
+    s = ports[ln.src[0]]["eout" if ln.event else "out"][ln.src[1] - 1]
+    d = ports[ln.dst[0]]["ein" if ln.event else "in"][ln.dst[1] - 1]
+    tag = "CommandControlLink" if ln.event else "ExplicitLink"
+    pts = "".join(f'<mxPoint x="{_f(x)}" y="{_f(y)}"/>' for x, y in ln.points)
+    return (f'<{tag} id="{ids()}" parent="{layer_id}" source="{s}" target="{d}" '
+            f'style="" value=""><mxGeometry as="geometry"><Array as="points">'
+            f'{pts}</Array></mxGeometry></{tag}>')
 
 
 def content_xml(diagram, t_end: float, h: float, ranges: dict | None = None) -> str:

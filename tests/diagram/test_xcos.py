@@ -28,9 +28,10 @@ from scipy.integrate import solve_ivp
 
 from ch6 import ODE4
 from ch6.diagram import Diagram, DiagramError
-from ch6.diagram import stored, xcos
+from ch6.diagram import xcos
+import ch6_stored as stored    # book/_ext, on sys.path by conftest.py
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 STORED = stored.read_all(ROOT / "book" / "problems")
 
 #: Largest difference allowed between Scilab's and the page's run, relative to the
@@ -102,15 +103,17 @@ def test_layout_hints_read_from_the_notebook():
 def test_unmapped_block_type_is_a_clear_error(monkeypatch):
     d = Diagram("t")
     d.add("c", "Constant", value=1.0).add("s", "Scope").connect("c", "s")
-    monkeypatch.delitem(xcos.XCOS_TWINS, "Constant")
+    monkeypatch.delitem(xcos.XCOS_BLOCKS, "Constant")
     with pytest.raises(xcos.XcosError, match="no Xcos mapping for the block type "
                                              "'Constant'"):
         xcos.zcos_bytes(d, 1.0, 0.1)
 
 
-def test_every_block_type_has_a_twin():
-    from ch6.diagram import BLOCK_TYPES
-    assert set(BLOCK_TYPES) == set(xcos.XCOS_TWINS)
+def test_every_block_type_exports(every_block):
+    with zipfile.ZipFile(io.BytesIO(xcos.zcos_bytes(every_block, 1.0, 0.1))) as z:
+        xml = z.read("content.xml").decode()
+    for name in ("CONST_m", "PULSE_SC", "CLSS", "DERIV", "SUPER_f", "TOWS_c"):
+        assert f'interfaceFunctionName="{name}"' in xml
 
 
 def test_scope_ranges_set_the_scopes_y_axes():
@@ -201,8 +204,9 @@ def _page_case(s) -> Case:
                 why)
 
 
-def every_block_diagram() -> Diagram:
-    """The block types (and variants) no page uses, in one runnable diagram."""
+def variants_diagram() -> Diagram:
+    """The block types and parameter variants no page uses, in one diagram Scilab runs
+    (every block type with its defaults is ``every_block``, exported above)."""
     d = Diagram("every other block")
     d.add("clock", "Clock", at=(0, 0))
     d.add("step", "Step", step_time=0.5, initial_value=1.0, final_value=-1.0, at=(0, 1))
@@ -236,7 +240,7 @@ class _Run:
 
 
 def _extra_cases() -> list[Case]:
-    d = every_block_diagram()
+    d = variants_diagram()
     ok = Case("blocks", xcos.zcos_bytes(d, 2.0, 1e-3), xcos.taps(d, 2.0, 1e-3),
               _Run(d, 2.0, 1e-3), 1e-6)
     r = Diagram("ramp")

@@ -9,18 +9,21 @@ names. The run settings (final time ``t_end`` and ODE4 step ``h``) come from the
 notebook's stored parameters (``ch6.parameters``), or from :data:`SETUPS` for the pages
 whose parameters do not hold them.
 
-This is what the Xcos export of the book (``book/_ext``) and its Scilab test read.
+This is book code (it knows the layout of ``book/problems`` and the pages' setups), so
+it lives beside the book: the Xcos export of the book (``ch6_book``) and its Scilab test
+(``tests/diagram/test_xcos.py``) read it.
 """
 
 from __future__ import annotations
 
 import ast
 import math
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from .description import METADATA_KEY, Diagram, from_description
+from ch6.diagram import Diagram
+from ch6.diagram.description import from_description
+from ch6_notebooks import DIAGRAM_KEY, PARAMETERS_KEY, load, output_metadata, source
 
 #: Run settings (t_end, h) of the pages whose stored parameters do not name them
 #: ``t_end`` and ``h`` (the stored parameters win where they do).
@@ -52,7 +55,7 @@ def _hints(cells: list[dict]) -> dict[tuple, dict[str, tuple]]:
     for ci, cell in enumerate(cells):
         if cell.get("cell_type") != "code":
             continue
-        src = "".join(cell.get("source", ""))
+        src = source(cell)
         if ".add(" not in src:
             continue
         try:
@@ -64,10 +67,7 @@ def _hints(cells: list[dict]) -> dict[tuple, dict[str, tuple]]:
                                    if isinstance(n, ast.FunctionDef)]
         for fname, scope in scopes:
             for node in ast.walk(scope):
-                if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
-                        and node.func.attr == "add" and len(node.args) >= 2
-                        and all(isinstance(a, ast.Constant) and isinstance(a.value, str)
-                                for a in node.args[:2])):
+                if not _is_add(node):
                     continue
                 kw = {k.arg: k.value for k in node.keywords}
                 try:
@@ -80,6 +80,14 @@ def _hints(cells: list[dict]) -> dict[tuple, dict[str, tuple]]:
     return groups
 
 
+def _is_add(node: ast.AST) -> bool:
+    """Whether ``node`` is a call ``x.add("name", "Type", ...)``."""
+    return (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+            and node.func.attr == "add" and len(node.args) >= 2
+            and all(isinstance(a, ast.Constant) and isinstance(a.value, str)
+                    for a in node.args[:2]))
+
+
 def _apply(desc: dict, groups: dict, prefix: str, out: dict) -> None:
     names = {b["name"] for b in desc["blocks"]}
     match = [g for g in groups.values() if set(g) == names]
@@ -90,27 +98,23 @@ def _apply(desc: dict, groups: dict, prefix: str, out: dict) -> None:
         _apply(sdesc, groups, prefix + sub + "/", out)
 
 
-def _parameters(cells: list[dict]) -> dict[str, float]:
+def _parameters(nb: dict) -> dict[str, float]:
     vals = {}
-    for cell in cells:
-        for o in cell.get("outputs", []):
-            meta = (o.get("metadata") or {}).get("ch6.parameters")
-            if meta:
-                vals.update({p["name"]: p["value"] for p in meta["parameters"]})
+    for _, meta in output_metadata(nb, PARAMETERS_KEY):
+        if meta:
+            vals.update({p["name"]: p["value"] for p in meta["parameters"]})
     return vals
 
 
 def read_notebook(path: Path) -> list[StoredDiagram]:
     """Every diagram a stored problem notebook displays, with its run settings."""
     path = Path(path)
-    nb = json.loads(path.read_text(encoding="utf-8"))
-    cells = nb["cells"]
-    descs = [o["metadata"][METADATA_KEY] for c in cells for o in c.get("outputs", [])
-             if METADATA_KEY in (o.get("metadata") or {})]
+    nb = load(path)
+    descs = [meta for _, meta in output_metadata(nb, DIAGRAM_KEY)]
     if not descs:
         return []
-    groups = _hints(cells)
-    params = _parameters(cells)
+    groups = _hints(nb["cells"])
+    params = _parameters(nb)
     setup = {**SETUPS.get(path.stem, {}),
              **{k: params[k] for k in ("t_end", "h") if k in params}}
     out = []
@@ -121,7 +125,7 @@ def read_notebook(path: Path) -> list[StoredDiagram]:
         s = setup
         if "t_end" not in s or "h" not in s:
             raise KeyError(f"{path.name}: no run settings (t_end, h) for diagram {i}; "
-                           f"add them to ch6.diagram.stored.SETUPS")
+                           f"add them to SETUPS in book/_ext/ch6_stored.py")
         out.append(StoredDiagram(path.stem, i if len(descs) > 1 else 0, d,
                                  float(s["t_end"]), float(s["h"])))
     return out

@@ -4,37 +4,16 @@ good one; every stored diagram of the book passed it."""
 from __future__ import annotations
 
 import copy
-import json
 from pathlib import Path
 
 import pytest
 
 from ch6.diagram import Diagram, DiagramError
 from ch6.diagram import lint as L
-from ch6.diagram.layout import Text
+from ch6.diagram.geometry import Text
+from ch6_notebooks import DIAGRAM_KEY, load, output_metadata
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def loop() -> Diagram:
-    """A source into a Sum, a Gain and an Integrator whose output branches to a Scope
-    and back (flipped Gain) to the Sum: forward wires, a feedback, a branch, labels."""
-    d = Diagram("loop")
-    d.add("u", "Step", at=(0, 0), step_time=0.0)
-    d.add("sum", "Sum", signs="+-", at=(1, 0))
-    d.add("k", "Gain", gain=2.0, at=(2, 0))
-    d.add("int", "Integrator", at=(3, 0), state="x")
-    d.add("scope", "Scope", at=(4, 0))
-    d.add("fb", "Gain", gain=0.5, at=(2, 1), flip=True)
-    d.connect("u", "sum:1", label="$u$").connect("sum", "k", label="$e$")
-    d.connect("k", "int", label=r"$\dot x$").connect("int", "scope", label="$x$")
-    d.connect("int", "fb").connect("fb", "sum:2")
-    return d
-
-
-@pytest.fixture(scope="module")
-def good():
-    return loop().layout()
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def rules(lay) -> set[str]:
@@ -47,16 +26,6 @@ def test_a_good_layout_passes(good):
     assert report.crossings == 0 and report.min_text_px >= 9
     assert good.dots, "the Integrator's output branches: one dot"
     assert {t.text for t in good.labels} == {"$u$", "$e$", r"$\dot x$", "$x$"}
-
-
-def test_layout_is_plain_data_an_exporter_can_read(good):
-    b = good.blocks["sum"]
-    assert (b.shape, b.type) == ("circle", "Sum")
-    assert [p.side for p in b.inputs] == ["W", "S"]
-    w = next(w for w in good.wires if w.dst == "fb")
-    out = good.blocks["int"].outputs[0]
-    assert w.points[0] == (out.x, out.y)
-    assert all(a[0] == c[0] or a[1] == c[1] for a, c in zip(w.points, w.points[1:]))
 
 
 def test_shared_segment_of_two_signals_fails(good):
@@ -164,12 +133,8 @@ def test_strict_lint_raises_on_display(monkeypatch, good):
 
 def _stored_diagrams():
     for path in sorted((ROOT / "book" / "problems").glob("*.ipynb")):
-        nb = json.loads(path.read_text(encoding="utf-8"))
-        for i, cell in enumerate(nb["cells"]):
-            for out in cell.get("outputs", []):
-                meta = (out.get("metadata") or {}).get("ch6.diagram")
-                if meta is not None:
-                    yield pytest.param(meta, id=f"{path.stem[:5]}-cell{i}")
+        for i, meta in output_metadata(load(path), DIAGRAM_KEY):
+            yield pytest.param(meta, id=f"{path.stem[:5]}-cell{i}")
 
 
 @pytest.mark.parametrize("meta", list(_stored_diagrams()))
@@ -177,47 +142,3 @@ def test_every_stored_diagram_passed_the_lint(meta):
     report = meta.get("lint")
     assert report is not None, "re-execute the notebook: its diagram has no lint report"
     assert report["ok"] and report["min_text_px"] >= L.MIN_TEXT_PX, report["problems"]
-
-
-def test_a_long_gain_value_is_drawn_as_K_with_the_value_under_the_block():
-    d = Diagram("gains")
-    d.add("c", "Constant", value=1.0, at=(0, 0))
-    d.add("short", "Gain", gain=-0.25, at=(1, 0))
-    d.add("long", "Gain", gain=1.4262e10, at=(2, 0))
-    d.add("s", "Scope", at=(3, 0))
-    d.connect("c", "short").connect("short", "long").connect("long", "s")
-    lay = d.layout()
-    short, long_ = lay.blocks["short"], lay.blocks["long"]
-    assert [t.text for t in short.texts] == ["$-0.25$"] and short.w <= 2.5
-    assert [t.text for t in long_.texts] == ["-K-"] and long_.w <= short.w
-    assert [t.text for t in long_.captions] == ["long", "K = 1.426e10"]
-    assert L.lint(lay).ok
-    assert "gain=1.4262e+10" in str(d)                 # the listing keeps it in full
-
-
-def test_svg_accents_are_spacing_characters(good):
-    """rsvg-convert (make pdf) draws a lone combining dot on a dotted circle."""
-    from ch6.diagram.render import svg
-
-    text = svg(good)
-    assert "\u0307" not in text and "\u0308" not in text
-    assert ">\u02d9</tspan>" in text                     # the dot of the label x_dot
-
-
-def test_a_branch_draws_only_its_own_part():
-    """The layout repeats the shared part of a branching signal in each wire; drawn
-    again it would look bold, so each wire draws from where it leaves the others."""
-    from ch6.diagram.render import _new_part
-
-    trunk = [(0.0, 0.0), (1.0, 0.0), (1.0, -3.0), (0.0, -3.0)]
-    drawn = list(zip(trunk, trunk[1:]))
-    branch = [(0.0, 0.0), (1.0, 0.0), (1.0, -4.0), (5.0, -4.0)]
-    assert _new_part(branch, drawn) == [(1.0, -3.0), (1.0, -4.0), (5.0, -4.0)]
-    assert _new_part(trunk, []) == trunk
-
-
-def test_numbers_in_icons_have_short_exponents_with_a_sign_not_an_operator():
-    from ch6.diagram.glyphs import num
-
-    assert [num(v) for v in (1.4262e10, 2.527e-5, -0.25, 1500.0)] == [
-        "1.426e10", "2.527e{-}5", "-0.25", "1500"]

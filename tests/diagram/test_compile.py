@@ -1,0 +1,59 @@
+"""ch6.diagram.compile: the right-hand side, the order of the states, linear blocks,
+the exact Derivative, subsystems flattened."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ch6.diagram import Diagram
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_two_integrators_with_feedback_and_state_order(mass_spring_damper):
+    d = mass_spring_damper()
+    sim = d.compile(states=["x", "v"])
+    assert sim.state_names == ["x", "v"] and sim.x0.tolist() == [0.0, 0.1]
+
+    def f(t, x):
+        return [x[1], (500 * (0.05 * np.sin(20 * t) - x[0]) - 6 * x[1]) / 0.5]
+    samples = [(t, np.array([0.01 * i, -0.3 * i])) for i, t in enumerate([0.0, 0.1, 0.37, 1.2])]
+    assert sim.max_difference(f, samples) < 1e-14
+    assert sim.order.index("k_in") < sim.order.index("sum")
+
+
+def test_linear_blocks_and_derivative_are_exact():
+    d = Diagram()
+    d.add("u", "Sine Wave", amplitude=0.1, frequency=10.0).add("g", "Gain", gain=3.0)
+    d.add("du", "Derivative")
+    d.add("tf", "Transfer Fcn", numerator=[0.02, 0.0], denominator=[0.02, 1.0])
+    d.add("ss", "State-Space", A=[[0, 1], [-4, -3]], B=[[0], [1]], C=[[1, 0]], D=[[0]],
+          initial_conditions=[0.0175, 0.02])
+    d.add("int", "Integrator")
+    d.connect("u", "g").connect("g", "du").connect("du", "int")
+    d.connect("u", "tf").connect("tf", "ss")
+    sim = d.compile()
+    assert sim.state_names == ["tf[0]", "ss[0]", "ss[1]", "int"]
+    x = np.array([0.3, 0.01, -0.2, 0.0])
+    t = 0.7
+    dx = sim.rhs(t, x)
+    u = 0.1 * np.sin(10 * t)
+    y_tf = -50 * 0.3 + u                      # 0.02 s/(0.02 s + 1) = 1 - 1/(0.02 s + 1): D = 1
+    assert dx[0] == pytest.approx(-50 * 0.3 + u, rel=1e-14)
+    assert dx[1:3] == pytest.approx([-0.2, -4 * 0.01 - 3 * -0.2 + y_tf], rel=1e-14)
+    assert dx[3] == pytest.approx(3.0 * 0.1 * 10 * np.cos(10 * t), rel=1e-14)
+
+
+def test_subsystems_are_flattened():
+    inner = Diagram("flow rate")
+    inner.add("in", "Inport", port=1).add("g", "Gain", gain=2.0).add("out", "Outport", port=1)
+    inner.connect("in", "g").connect("g", "out")
+    d = Diagram().add("c", "Constant", value=1.5).add("sub", "Subsystem", diagram=inner)
+    d.add("int", "Integrator").connect("c", "sub").connect("sub", "int")
+    sim = d.compile()
+    assert sim.rhs(0.0, [0.0]).tolist() == [3.0]
+    assert d.block_types == {"Constant", "Subsystem", "Integrator", "Inport", "Gain", "Outport"}
+    assert "flow rate" in str(d) and d.describe()["subsystems"]["sub"]["title"] == "flow rate"
