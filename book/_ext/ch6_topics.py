@@ -14,9 +14,10 @@ stops the build (:class:`TopicError`), so the page never silently leaves one out
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
+
+from ch6_notebooks import load
 
 #: key -> (title, what a reader learns there). The order is the page's order.
 TOPICS: dict[str, tuple[str, str]] = {
@@ -77,7 +78,7 @@ class TopicError(RuntimeError):
 
 def topics_of(path: Path) -> list[str]:
     """The topics a notebook declares (its metadata ``ch6.topics``), checked."""
-    meta = json.loads(Path(path).read_text(encoding="utf-8")).get("metadata", {})
+    meta = load(path).get("metadata", {})
     topics = (meta.get("ch6") or {}).get("topics")
     if not topics:
         raise TopicError(f"{Path(path).name} declares no topics: add its metadata "
