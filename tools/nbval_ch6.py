@@ -49,14 +49,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ch6.claims import METADATA_KEY as CLAIMS_KEY
+from ch6.diagram import METADATA_KEY as DIAGRAM_KEY
+from ch6.params import METADATA_KEY as PARAMETERS_KEY
 from ch6_timings import ROOT, record_timings
 
 #: A stored number passes if the fresh one is within this fraction of its size (or within
 #: one unit of the last printed digit, if that is larger): see :func:`compare_numbers`.
 RELATIVE_TOLERANCE = 1e-6
-#: Output-metadata keys that must match the stored notebook (nbval skips all metadata).
-#: "scrapbook" is the name under which ch6.prose.glue stores a number for the prose.
-METADATA_KEYS = ("ch6.claims", "ch6.diagram", "ch6.parameters", "scrapbook")
+#: Output-metadata keys that must match the stored notebook (nbval skips all metadata): the
+#: claims, diagram and parameter records as the package names them, and "scrapbook", the
+#: name under which ch6.prose.glue (as myst-nb's glue) stores a number for the prose.
+METADATA_KEYS = (CLAIMS_KEY, DIAGRAM_KEY, PARAMETERS_KEY, "scrapbook")
 #: Largest root-mean-square pixel difference (0-255 scale, over RGBA) that still passes.
 RMS_TOLERANCE = 1.0
 #: A pixel differs strongly if some channel differs by more than this (0-255) ...

@@ -1,12 +1,11 @@
-"""Shared models of the diagram tests, as fixtures; the book's extension importable.
+"""Shared models of the diagram tests, as fixtures.
 
-``book/_ext`` (where ``ch6_stored`` and ``ch6_notebooks``, the book's code, live) is put
-on ``sys.path`` here, once, for the tests of this folder.
+``book/_ext`` (where ``ch6_stored`` and ``ch6_notebooks``, the book's code, live) is on
+``sys.path`` through pytest's ``pythonpath`` setting in ``pyproject.toml``.
 """
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
@@ -15,8 +14,6 @@ from ch6.diagram import BLOCK_TYPES, Diagram
 from ch6.diagram.blocktypes import REQUIRED
 
 ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT / "book" / "_ext") not in sys.path:
-    sys.path.insert(0, str(ROOT / "book" / "_ext"))
 
 
 def _mass_spring_damper(m=0.5, b=6.0, k=500.0):

@@ -435,8 +435,6 @@ def test_a_subsystem_shown_alone_is_the_one_the_full_model_runs():
 def test_the_book_links_each_pages_models(tmp_path):
     """book/_ext/ch6_book.py writes the .zcos files and offers them below the Block
     diagram heading of each problem page."""
-    import sys
-    sys.path.insert(0, str(ROOT / "book" / "_ext"))
     import ch6_book
 
     class App:

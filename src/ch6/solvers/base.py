@@ -268,7 +268,7 @@ class FixedStepSolver(OdeSolver):
         self._step_impl()
 
     def step(self) -> str | None:
-        """Take one fixed step (a leaner twin of :meth:`OdeSolver.step`)."""
+        """Take one fixed step (a leaner version of :meth:`OdeSolver.step`)."""
         if self.status != "running":
             raise RuntimeError("Attempt to step on a failed or finished solver.")
         t = self.t
