@@ -15,7 +15,8 @@ fresh kernels:
   every x86-64 CPU can run) and numpy without its dispatched SIMD features
   (``NPY_DISABLE_CPU_FEATURES``), the arithmetic of an older or a different CPU.
 
-It then compares, cell by cell and with the plugin's own comparison: default against
+It then compares, cell by cell and with the plugin's own comparison (cells tagged
+``nbval-ignore-output``, measured on one machine, are reported apart): default against
 generic (is each printed number robust to round-off?), and the stored notebook against
 each run (does what is committed pass on both?). Every number beyond the tolerance, every
 text that differs, every figure or metadata record that differs is listed; the exit status
@@ -152,7 +153,16 @@ def compare_outputs(ref: list, new: list) -> list[str]:
     return problems
 
 
-def compare_notebooks(ref_path: Path, new_path: Path) -> list[tuple[int, str]]:
+#: The tag with which a cell's outputs are measured on one machine and not compared
+#: (nbval's own; the stored-notebook tests list every such cell with its reason).
+IGNORED = "nbval-ignore-output"
+
+
+def compare_notebooks(ref_path: Path, new_path: Path,
+                      ignored: list | None = None) -> list[tuple[int, str]]:
+    """The differences between two copies of a notebook, cell by cell, as nbval sees them:
+    cells tagged ``nbval-ignore-output`` are left out (their differences are appended to
+    ``ignored``, if given, for information)."""
     ref = json.loads(ref_path.read_text(encoding="utf-8"))["cells"]
     new = json.loads(new_path.read_text(encoding="utf-8"))["cells"]
     if len(ref) != len(new):
@@ -160,8 +170,12 @@ def compare_notebooks(ref_path: Path, new_path: Path) -> list[tuple[int, str]]:
     found = []
     code = [(a, b) for a, b in zip(ref, new) if a.get("cell_type") == "code"]
     for i, (a, b) in enumerate(code):  # numbered as nbval names them ("Cell 12")
-        found.extend((i, p) for p in compare_outputs(a.get("outputs", []),
-                                                     b.get("outputs", [])))
+        diffs = [(i, p) for p in compare_outputs(a.get("outputs", []), b.get("outputs", []))]
+        if IGNORED in (a.get("metadata") or {}).get("tags", []):
+            if ignored is not None:
+                ignored.extend(diffs)
+        else:
+            found.extend(diffs)
     return found
 
 
@@ -209,9 +223,14 @@ def main(argv: list[str]) -> int:
             print(f"{rel}: no {' and no '.join(missing)} run (it failed: see above)")
             continue
         for a, b in pairs:
-            for cell, why in compare_notebooks(copies[a], copies[b]):
+            measured: list = []
+            for cell, why in compare_notebooks(copies[a], copies[b], measured):
                 total += 1
                 print(f"{rel} cell {cell} [{a} -> {b}]: {why}")
+            for cell in sorted({cell for cell, _ in measured}):
+                n = sum(c == cell for c, _ in measured)
+                print(f"{rel} cell {cell} [{a} -> {b}]: {n} difference(s) in a cell measured "
+                      f"on one machine ({IGNORED}), not compared")
     tol = nbval_ch6.RELATIVE_TOLERANCE
     if total:
         print(f"check_portable: {total} difference(s) beyond the tolerance (relative {tol:g}, "

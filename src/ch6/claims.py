@@ -15,8 +15,10 @@ Every claim says what it rests on, its ``source``:
     the model. Its "Stated" value is the text's own number or statement.
 ``"built-in"``
     The text states it, but a parameter of the page was derived, fitted or tuned from
-    that very statement (``rests_on`` names the parameter), so the claim can only fail
-    through rounding or integration error: it checks consistency, not the model.
+    that very statement, or the statement holds by construction of the page's diagram,
+    model or a law whatever the model's numbers (``rests_on`` names the parameter, or
+    the diagram, model or law), so the claim can only fail through rounding or
+    integration error: it checks consistency, not the model.
 ``"own"``
     A finding of the page, not a statement of the text. It has no "Stated" value (the
     table shows "—"); a numeric finding is compared with an independent reference
@@ -47,7 +49,8 @@ SOURCES = ("text", "built-in", "own")
 LEGEND = {
     "text": "the solutions text states it, and the run could contradict it",
     "built-in": "the text states it, but the named parameter was derived or tuned from "
-                "it, so it checks consistency and rounding only",
+                "it, or it holds by the named diagram, model or law, so it checks "
+                "consistency and rounding only",
     "own": "a finding of this page, not stated by the text (no stated value)",
 }
 
@@ -125,8 +128,9 @@ class Claims:
             raise ValueError(f"claim {claim!r}: source={source!r} is not allowed here; {hint}")
         if source == "built-in":
             if not (isinstance(rests_on, str) and rests_on.strip()):
-                raise ValueError(f"claim {claim!r}: a built-in claim names the parameter "
-                                 "derived or tuned from it: give rests_on='K_q'")
+                raise ValueError(f"claim {claim!r}: a built-in claim names what it rests "
+                                 "on, the parameter derived or tuned from it or the "
+                                 "diagram, model or law it holds by: give rests_on='K_q'")
             return rests_on.strip()
         if rests_on:
             raise ValueError(f"claim {claim!r}: rests_on= is only for source='built-in'")
