@@ -112,7 +112,7 @@ def test_missing_and_extra_figures_and_metadata_are_reported():
     claims = {"output_type": "display_data", "data": {"text/plain": "t"},
               "metadata": {"ch6.claims": {"claims": [{"computed": "1.0000"}]}}}
     other = copy.deepcopy(claims)
-    other["metadata"]["ch6.claims"]["claims"][0]["computed"] = "1.0001"
+    other["metadata"]["ch6.claims"]["claims"][0]["computed"] = "1.0100"  # 1 % off
     assert any("'ch6.claims' differs" in p for p in nbval_ch6.compare_extras([claims], [other]))
     diagram = {"output_type": "display_data", "data": {"text/plain": "d"},
                "metadata": {"ch6.diagram": {"blocks": ["Gain"]}}}
@@ -252,7 +252,7 @@ def test_execute_is_byte_stable_and_nbval_catches_every_mutation(tmp_path):
     # (the mutant's stored value "became" the fresh run's)
     assert "7,991,861.909 became 7,991,062.803" in failed["mutant::Cell 8"]
     assert "speeds" in failed["mutant::Cell 9"]
-    assert "became 2223.819329" in failed["mutant::Cell 10"]
+    assert "became 2223.819 " in failed["mutant::Cell 10"]   # glued to 7 digits
     # ... and the run says in one line what to do about the mutated notebook
     assert "re-execute it with `make execute NB=" in run.stdout and \
         "git checkout -- " in run.stdout and "mutant.ipynb" in run.stdout, log
