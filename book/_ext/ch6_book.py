@@ -1,6 +1,6 @@
 """The book's local Sphinx extension (enabled in ``_config.yml`` under ``local_extensions``).
 
-It does eight things:
+It does nine things:
 
 1. **Generated pages.** At the start of every build it writes the status page, the claims
    index and the Simulink and MATLAB index into ``book/generated/`` from the stored
@@ -28,11 +28,17 @@ It does eight things:
    model (``ch6.diagram.xcos``, read by ``ch6.diagram.stored``, the source the Scilab
    test reads too) into ``_downloads/xcos/`` of the HTML output, and each problem page's
    Block diagram section offers its models for download, below the heading.
+9. **MATLAB listings.** Every fenced ``matlab`` block of a problem page is shipped as an
+   M-file: the committed file of ``book/matlab/`` (the one ``tests/test_octave.py`` runs
+   in GNU Octave) is copied into ``_downloads/matlab/`` of the HTML output, and the
+   page's Block diagram section links it, after the Xcos paragraph. A listing that
+   differs from its file, or a file no page shows, stops the build.
 """
 
 from __future__ import annotations
 
 import re
+import shutil
 import sys
 from pathlib import Path
 from typing import Any
@@ -196,6 +202,114 @@ def _link_xcos(app: Sphinx, pagename: str, templatename: str, context: dict,
                                          count=1)
 
 
+MATLAB_DIR = "_downloads/matlab"
+MATLAB_SOURCES = Path("book") / "matlab"
+_MFILE_NAME = re.compile(r"%\s*([A-Za-z]\w*\.m)\b")
+#: The Block diagram heading and, if there is one, the Xcos paragraph (or block) after it.
+_XCOS_AFTER_HEADING = re.compile(r'(<section id="block-diagram[^"]*">\s*<h2>.*?</h2>'
+                                 r'(?:\s*<(p|div) class="ch6-xcos"[^>]*>.*?</\2>)?)', re.S)
+
+
+def matlab_listings(problems: Path) -> list[tuple[str, str, str, str]]:
+    """(notebook stem, cell id, file name, code) of every fenced ``matlab`` block of the
+    Markdown cells of the problem notebooks in ``problems``, in page order.
+
+    A listing whose first line is a comment starting with a file name
+    (``% Prob6.m  --  ...``) is that file; any other is named after its page:
+    ``p6_04.m``, or ``p6_04_1.m``, ``p6_04_2.m``, ... when a page has several unnamed ones.
+    """
+    from ch6_notebooks import load, source
+
+    out = []
+    for path in sorted(Path(problems).glob("p6_*.ipynb")):
+        found = []
+        for cell in load(path).get("cells", []):
+            if cell.get("cell_type") == "markdown":
+                found += [(cell.get("id", ""), code)
+                          for code in ch6_pages._matlab_blocks(source(cell))]
+        unnamed = [code for _, code in found if not _MFILE_NAME.match(code)]
+        k = 0
+        for cell_id, code in found:
+            m = _MFILE_NAME.match(code)
+            if m:
+                name = m[1]
+            else:
+                k += 1
+                name = f"{path.stem[:5]}{f'_{k}' if len(unnamed) > 1 else ''}.m"
+            out.append((path.stem, cell_id, name, code))
+    return out
+
+
+def check_matlab_files(root: Path) -> list[tuple[str, str, Path]]:
+    """(notebook stem, file name, committed file) of every listing, after checking that
+    each listing is, character for character, its file in ``book/matlab`` and that every
+    file there is some page's listing. Raises ExtensionError saying which differs."""
+    listings = matlab_listings(root / "book" / "problems")
+    files = {}
+    for stem, cell_id, name, code in listings:
+        f = root / MATLAB_SOURCES / name
+        if name in files:
+            raise ExtensionError(f"ch6_book: {stem} (cell {cell_id}): a second MATLAB "
+                                 f"listing named {name}; name it by its first line "
+                                 f"('% other_name.m  --  ...')")
+        files[name] = f
+        if not f.is_file():
+            raise ExtensionError(f"ch6_book: {stem} (cell {cell_id}) shows a MATLAB "
+                                 f"listing with no file {MATLAB_SOURCES / name}: save the "
+                                 f"listing there (tests/test_octave.py runs it)")
+        if f.read_text(encoding="utf-8") != code:
+            raise ExtensionError(f"ch6_book: {stem} (cell {cell_id}): the MATLAB listing "
+                                 f"differs from {MATLAB_SOURCES / name}; the page and the "
+                                 f"file must be the same text: change both")
+    extra = sorted(p.name for p in (root / MATLAB_SOURCES).glob("*.m")
+                   if p.name not in files)
+    if extra:
+        raise ExtensionError(f"ch6_book: {MATLAB_SOURCES}/{', '.join(extra)}: no page "
+                             f"shows this M-file as a fenced matlab block")
+    return [(stem, name, files[name]) for stem, _, name, _ in listings]
+
+
+def _write_matlab(app: Sphinx) -> None:
+    """Every page's MATLAB listing as its M-file under _downloads/matlab (checked
+    against the pages by every builder, written by the HTML one)."""
+    app.ch6_matlab = {}
+    shipped = check_matlab_files(Path(app.srcdir))
+    if app.builder.format != "html":
+        return
+    out = Path(app.outdir) / MATLAB_DIR
+    out.mkdir(parents=True, exist_ok=True)
+    for stem, name, f in shipped:
+        shutil.copyfile(f, out / name)
+        app.ch6_matlab.setdefault(stem, []).append((name, f.read_text(encoding="utf-8")))
+
+
+def matlab_paragraph(files: list[tuple[str, str]], href: Any) -> str:
+    """The M-file paragraph of a problem page's Block diagram section."""
+    def note(code: str) -> str:
+        if re.search(r"(?<![\w.])sim\s*\(", code):
+            return (" (it runs the Simulink model; GNU Octave has no Simulink, and the "
+                    "test gives it a stand-in for <code>sim</code>)")
+        return ""
+    links = ", ".join(f'<a class="reference download" href="{href(name)}" download>'
+                      f'<code>{name}</code></a>{note(code)}' for name, code in files)
+    one = len(files) == 1
+    return (f'<p class="ch6-matlab">The MATLAB listing{"" if one else "s"} of this page '
+            f'as {"an M-file" if one else "M-files"}, for MATLAB or GNU Octave with its '
+            f'control package (<code>pkg load control</code>); the book\'s tests run '
+            f'{"it" if one else "each"} in Octave and compare the results with this '
+            f'page\'s Python runs: {links}.</p>')
+
+
+def _link_matlab(app: Sphinx, pagename: str, templatename: str, context: dict,
+                 doctree: Any) -> None:
+    files = getattr(app, "ch6_matlab", {}).get(Path(pagename).name)
+    if not files or "body" not in context:
+        return
+    para = matlab_paragraph(files, lambda n: context["pathto"](f"{MATLAB_DIR}/{n}", 1))
+    context["body"] = _XCOS_AFTER_HEADING.sub(lambda m: m.group(1) + para,
+                                              context["body"], count=1)
+
+
 def _set_version(app: Sphinx, config: Any) -> None:
     subs = dict(getattr(config, "myst_substitutions", None) or {})
     subs["ch6_version"] = ch6_pages.project_version(Path(app.srcdir))
@@ -225,5 +339,8 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("html-page-context", _link_diagrams)
     app.connect("builder-inited", _write_xcos)
     app.connect("html-page-context", _link_xcos)
+    app.connect("builder-inited", _write_matlab)
+    # after _link_xcos, so the M-files follow the Xcos paragraph
+    app.connect("html-page-context", _link_matlab, priority=600)
     _drop_thebe(app)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}

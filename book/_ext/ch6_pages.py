@@ -69,6 +69,8 @@ MATLAB_COMMANDS: dict[str, str] = {
     "tf": "`StateSpace.from_tf(num, den)` ({py:meth}`ch6.lti.StateSpace.from_tf`)",
     "ss": "`StateSpace(A, B, C, D)` ({py:class}`ch6.lti.StateSpace`)",
     "lsim": "`lsim(sys, u, t, x0, hold=...)`, the hold stated ({py:func}`ch6.lti.lsim`)",
+    "c2d": "`lsim(sys, u, t, x0, hold=\"zoh\")`: the hold stated in the twin, no separate "
+           "discrete model ({py:func}`ch6.lti.lsim`)",
     "sim": "`solve_ivp(f, (0, t_stop), x0, method=ODE4, dt=dt)` "
            "with {py:class}`ch6.solvers.ODE4`",
     "ode45": "`solve_ivp(f, t_span, x0, method=\"RK45\")`",
