@@ -123,7 +123,8 @@ def test_the_build_ships_every_m_file(tmp_path):
 def test_the_book_links_each_pages_m_files():
     class App:
         ch6_matlab = {"p6_07_amplitude_ratio_sweep": [("Prob6.m", "sim('Prob6_6')\n")],
-                      "p6_23_quarter_car_bump": [("run_Prob23.m", "y = lsim(s, u, t);\n")]}
+                      "p6_23_quarter_car_bump": [("run_Prob23.m", "% not sim('P')\n"
+                                                                  "y = lsim(s, u, t);\n")]}
     path = lambda p, flag: "../../" + p                       # noqa: E731
     xcos = '<p class="ch6-xcos">Xcos model of this page: ...</p>'
     body = ('<section id="block-diagram">\n<h2>Block diagram<a class="headerlink" '

@@ -286,7 +286,7 @@ def _write_matlab(app: Sphinx) -> None:
 def matlab_paragraph(files: list[tuple[str, str]], href: Any) -> str:
     """The M-file paragraph of a problem page's Block diagram section."""
     def note(code: str) -> str:
-        if re.search(r"(?<![\w.])sim\s*\(", code):
+        if re.search(r"(?<![\w.])sim\s*\(", re.sub(r"%.*", "", code)):   # not comments
             return (" (it runs the Simulink model; GNU Octave has no Simulink, and the "
                     "test gives it a stand-in for <code>sim</code>)")
         return ""
