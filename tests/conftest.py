@@ -1,4 +1,4 @@
-"""Test-suite hooks: the hypothesis profiles; a skipped Scilab check is said loudly.
+"""Test-suite hooks: the hypothesis profiles; a skipped Scilab or Octave check is said loudly.
 
 Hypothesis (tests/solvers/test_properties.py) runs with the profile "ci" unless
 ``--hypothesis-profile=long`` is given: "ci" is derandomized (the same examples on every
@@ -21,11 +21,16 @@ settings.register_profile("long", max_examples=400, **_COMMON)
 settings.load_profile("ci")
 
 
+#: The tests that need a program from Debian (skipped loudly without it, failed in CI).
+_EXTERNAL = {"test_xcos.py": "Scilab", "test_octave.py": "Octave"}
+
+
 def pytest_terminal_summary(terminalreporter):
-    skipped = [r for r in terminalreporter.stats.get("skipped", [])
-               if "test_xcos.py" in getattr(r, "nodeid", "")]
-    if skipped:
-        reason = (skipped[0].longrepr[2].removeprefix("Skipped: ")
-                  if isinstance(skipped[0].longrepr, tuple) else "")
-        terminalreporter.write_sep(
-            "!", f"{len(skipped)} Scilab test(s) SKIPPED: {reason}", red=True, bold=True)
+    for file, program in _EXTERNAL.items():
+        skipped = [r for r in terminalreporter.stats.get("skipped", [])
+                   if file in getattr(r, "nodeid", "")]
+        if skipped:
+            reason = (skipped[0].longrepr[2].removeprefix("Skipped: ")
+                      if isinstance(skipped[0].longrepr, tuple) else "")
+            terminalreporter.write_sep(
+                "!", f"{len(skipped)} {program} test(s) SKIPPED: {reason}", red=True, bold=True)
