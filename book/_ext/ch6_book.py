@@ -26,14 +26,17 @@ It does eight things:
    constraints) are written into the site (module ``ch6_downloads``).
 8. **Xcos models.** Every diagram of the stored problem notebooks is written as an Xcos
    model (``ch6.diagram.xcos``, read by ``ch6.diagram.stored``, the source the Scilab
-   test reads too) into ``_downloads/xcos/`` of the HTML output, and each problem page's
-   Block diagram section offers its models for download, below the heading.
+   test reads too) into ``_downloads/xcos/`` of the HTML output (a subsystem shown on
+   its own with its inputs as sources, so that every file runs: ``xcos_files``), and
+   each problem page's Block diagram section offers its models for download, below the
+   heading, with how to run them and read their results (``xcos_paragraph``).
 """
 
 from __future__ import annotations
 
 import re
 import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -151,35 +154,122 @@ XCOS_DIR = "_downloads/xcos"
 _BLOCK_DIAGRAM = re.compile(r'(<section id="block-diagram[^"]*">\s*<h2>.*?</h2>)', re.S)
 
 
-def _write_xcos(app: Sphinx) -> None:
-    """Every stored diagram as a .zcos under _downloads/xcos (page -> file names)."""
-    import ch6_stored as stored
-    from ch6.diagram import xcos
+@dataclass
+class XcosFile:
+    """One shipped .zcos: its name, title, what it is if a subsystem shown on its own
+    (else ""), its To Workspace variables, final time and step."""
 
+    name: str
+    title: str
+    note: str = ""
+    variables: tuple[str, ...] = ()
+    t_end: float = 0.0
+    h: float = 0.0
+    data: bytes = field(default=b"", repr=False)
+
+
+def xcos_files(problems: Path, pages: Any = None) -> dict[str, list[XcosFile]]:
+    """Every stored diagram (of the notebooks ``pages``, default all) as the book
+    ships it (page -> files, with their .zcos bytes in ``.data``): a subsystem shown
+    on its own with its inputs as sources (``xcos.runnable``), so that every file
+    runs in Xcos."""
+    import ch6_stored as stored
+    from ch6.diagram import DiagramError, xcos
+
+    every = [s for s in stored.read_all(problems) if pages is None or s.notebook in pages]
+    out: dict[str, list[XcosFile]] = {}
+    for s in every:
+        models = []
+        for f in every:
+            if f.notebook == s.notebook and f is not s:
+                try:
+                    f.diagram.compile()
+                    models.append(f.diagram)
+                except DiagramError:
+                    pass
+        try:
+            d, note = xcos.runnable(s.diagram, models)
+            data = xcos.zcos_bytes(d, s.t_end, s.h, xcos.scope_ranges(d, s.t_end, s.h))
+            variables = tuple(v for v, _, _ in xcos.taps(d, s.t_end, s.h))
+        except xcos.XcosError as exc:
+            raise ExtensionError(f"ch6_book: {s.notebook}: {exc}") from exc
+        out.setdefault(s.notebook, []).append(
+            XcosFile(s.name, s.diagram.title, note, variables, s.t_end, s.h, data))
+    return out
+
+
+def _write_xcos(app: Sphinx) -> None:
+    """Every stored diagram as a .zcos under _downloads/xcos (page -> files)."""
     app.ch6_xcos = {}
     if app.builder.format != "html":
         return
     out = Path(app.outdir) / XCOS_DIR
     out.mkdir(parents=True, exist_ok=True)
-    for s in stored.read_all(Path(app.srcdir) / "book" / "problems"):
-        try:
-            data = xcos.zcos_bytes(s.diagram, s.t_end, s.h,
-                                   xcos.scope_ranges(s.diagram, s.t_end, s.h))
-        except xcos.XcosError as exc:
-            raise ExtensionError(f"ch6_book: {s.notebook}: {exc}") from exc
-        (out / f"{s.name}.zcos").write_bytes(data)
-        app.ch6_xcos.setdefault(s.notebook, []).append((s.name, s.diagram.title))
+    app.ch6_xcos = xcos_files(Path(app.srcdir) / "book" / "problems")
+    for files in app.ch6_xcos.values():
+        for f in files:
+            (out / f"{f.name}.zcos").write_bytes(f.data)
 
 
-def xcos_paragraph(files: list[tuple[str, str]], href: Any) -> str:
-    """The download paragraph of a problem page's Block diagram section."""
-    links = ", ".join(f'<a class="reference download" href="{href(name)}" download>'
-                      f'<code>{name}.zcos</code></a> ({_html_escape(title)})'
-                      for name, title in files)
-    return (f'<p class="ch6-xcos">Xcos model{"s" if len(files) > 1 else ""} of this '
-            f'page, to open, run and change in Scilab\'s Xcos (final time and fixed step '
-            f'as on this page; each Scope input also goes to a To Workspace block named '
-            f'after its signal): {links}.</p>')
+#: The Scilab release the shipped models are tested with (tests/diagram/test_xcos.py).
+SCILAB_TESTED = "6.1.1"
+
+
+def _g(v: float) -> str:
+    return f"{v:.6g}"
+
+
+def xcos_paragraph(files: list, href: Any) -> str:
+    """The download paragraph of a problem page's Block diagram section, with how to
+    run the models and read their results."""
+    files = [f if isinstance(f, XcosFile) else XcosFile(*f) for f in files]
+    links = ", ".join(f'<a class="reference download" href="{href(f.name)}" download>'
+                      f'<code>{f.name}.zcos</code></a> ({_html_escape(f.title)})'
+                      for f in files)
+    first = files[0].name
+    items = [
+        f"Tested with Scilab {SCILAB_TESTED}. Open a model with File › Open in Xcos, "
+        f"or type <code>xcos(\"{first}.zcos\")</code> in the Scilab console, and press "
+        f"▷ Start. Final time and step are the page's, under Xcos's fixed-step "
+        f"Runge-Kutta 4(5) solver (the classical RK4, Simulink's ode4).",
+        "Each Scope input also goes to a To Workspace block; a run leaves one variable "
+        "per signal in the Scilab workspace, a struct with the sample times in "
+        "<code>.time</code> and the values in <code>.values</code> (one row per "
+        "sample): e.g. <code>plot(x.time, x.values)</code>, or "
+        "<code>x.values($)</code> for the last sample. A variable is named after its "
+        "signal's label in the diagram, spelled in ASCII (a dot accent becomes "
+        "<code>_dot</code>, a one-character subscript follows its letter, an operator "
+        "becomes a word: ż₁ − ż₂ is <code>z1_dot_minus_z2_dot</code>), else after "
+        "the block the signal comes from. The Scope windows are titled with the same "
+        "names, top plot first.",
+    ]
+    made = "; ".join(f"<code>{f.name}.zcos</code>: " + ", ".join(
+        f"<code>{v}</code>" for v in f.variables) for f in files if f.variables)
+    if made:
+        items.append(f"The variables a run creates: {made}.")
+    for t_end, h in dict.fromkeys((f.t_end, f.h) for f in files):
+        which = ("" if len({(f.t_end, f.h) for f in files}) == 1 else " of " + ", ".join(
+            f"<code>{f.name}.zcos</code>" for f in files if (f.t_end, f.h) == (t_end, h)))
+        items.append(f"The samples{which} are at t = 0, h, 2h, … before the final time: "
+                     f"the last one is at t_end − h = {_g(t_end)} − {_g(h)} = "
+                     f"{_g(t_end - h)} s, one step before a value the page gives at "
+                     f"t_end.")
+    alone = [f for f in files if f.note]
+    if alone:
+        full = next((f.name for f in files if not f.note), files[0].name)
+        names = ", ".join(f"<code>{f.name}.zcos</code>" for f in alone)
+        one = len(alone) == 1
+        items.append(f"{names} {'is a subsystem' if one else 'are subsystems'} of "
+                     f"<code>{full}.zcos</code> shown on {'its' if one else 'their'} "
+                     f"own: {'its' if one else 'their'} inputs are constants at the "
+                     f"values the full model feeds {'it' if one else 'them'} at t = 0, "
+                     f"so that {'it runs' if one else 'each runs'} alone.")
+    items.append("Blank plot windows on Linux with Mesa graphics: start Scilab as "
+                 "<code>MESA_GL_VERSION_OVERRIDE=3.0 scilab</code>.")
+    lis = "".join(f"<li>{i}</li>" for i in items)
+    return (f'<div class="ch6-xcos"><p>Xcos model{"s" if len(files) > 1 else ""} of '
+            f'this page, to open, run and change in Scilab\'s Xcos: {links}.</p>'
+            f'<ul>{lis}</ul></div>')
 
 
 def _html_escape(s: str) -> str:

@@ -1,21 +1,36 @@
 """Xcos export of the book's diagrams (ch6.diagram.xcos), checked in Scilab itself.
 
 The unit tests need no Scilab. ``test_every_diagram_runs_in_scilab`` exports every
-diagram of the stored problem notebooks, opens each ``.zcos`` in one Scilab process
+diagram of the stored problem notebooks as the book ships it (a subsystem shown on its
+own with its inputs held as sources), opens each ``.zcos`` in one Scilab process
 (``importXcosDiagram``), simulates it headless (``scicos_simulate(scs_m, list(),
 "nw")``) and compares the To Workspace signals with the page's own run of the same
 diagram: the compiled right-hand side under ODE4 at the same step, sampled where the
-``SampleCLK`` of each To Workspace fires (t = 0, h, 2h, ..., before t_end). Without
-Scilab (``scilab``, ``xvfb-run``) it skips and says so; in CI (``CI`` set) it fails.
+``SampleCLK`` of each To Workspace fires (t = 0, h, 2h, ..., before t_end). Each file
+has its own time limit: a file Scilab hangs on fails with its name, and the rest run
+in a new Scilab process. Without Scilab (``scilab``, ``xvfb-run``) it skips and says
+so; in CI (``CI`` set) it fails.
+
+The page's runs are long (10^5 RK4 steps for 6.27), so their states at the compared
+samples are stored in ``tests/data/xcos_reference.npz`` (``python
+tests/diagram/test_xcos.py --refresh`` rewrites it, a few minutes). The test checks
+that the stored run is still the page's: it re-integrates, with ODE4 from the stored
+states, several stretches spread over the run (the first and the last among them)
+and requires the stored states at their ends; a model changed since fails there,
+with the command to run.
 """
 
 from __future__ import annotations
 
 import io
+import json
+import math
 import os
+import re
+import signal
 import shutil
 import subprocess
-import threading
+import sys
 import time
 import zipfile
 from dataclasses import dataclass
@@ -33,6 +48,7 @@ import ch6_stored as stored    # book/_ext, on sys.path by conftest.py
 
 ROOT = Path(__file__).resolve().parents[2]
 STORED = stored.read_all(ROOT / "book" / "problems")
+REFERENCE = ROOT / "tests" / "data" / "xcos_reference.npz"
 
 #: Largest difference allowed between Scilab's and the page's run, relative to the
 #: signal's largest magnitude, per diagram (default DEFAULT_TOL), and why it is larger.
@@ -146,7 +162,7 @@ def _scilab() -> list[str] | None:
 
 _SCRIPT = """
 loadXcosLibs(); loadScicos();
-function run_one(f, out, vars)
+function run_one(f, out, vars, rows)
   mputl("started", out + ".status");
   try
     ok = importXcosDiagram(f);
@@ -163,15 +179,24 @@ function run_one(f, out, vars)
   for v = vars
     if ~isdef(v) then mputl("no To Workspace variable " + v, out + ".status"); return; end
     execstr("s = " + v + ";");
-    fprintfMat(out + "." + v + ".txt", [s.time, s.values], "%.17g");
+    n = size(s.time, 1); r = rows(rows <= n); m = size(s.values, 2);
+    fprintfMat(out + "." + v + ".txt", [n, zeros(1, m); s.time(r), s.values(r, :)], "%.17g");
   end
   mputl("ok", out + ".status");
 endfunction
 """
 
-#: At most this many samples of each signal are compared (evenly spread over the run:
-#: the page's run is the full ODE4 run at h, only its evaluation is thinned).
-MAX_SAMPLES = 1500
+#: At most this many samples of each signal are compared (evenly spread over the run,
+#: the last sample among them: the page's run is the full ODE4 run at h, only the
+#: comparison is thinned); their states are what REFERENCE stores.
+MAX_SAMPLES = 400
+#: Stretches of the stored run re-integrated by the test (the first and the last
+#: among them), each between two stored samples.
+SEGMENTS = 6
+#: Seconds a file may take in Scilab (import and run) beyond FILE_SECONDS_PER_STEP per
+#: RK4 step, before it counts as hung.
+FILE_SECONDS = 40.0
+FILE_SECONDS_PER_STEP = 1e-3
 
 
 @dataclass
@@ -184,24 +209,95 @@ class Case:
     reference: Any = None           # a StoredDiagram-like (diagram, t_end, h)
     tol: float = DEFAULT_TOL
     why: str = ""
+    seconds: float = 0.0            # the time limit in Scilab (0: from the steps)
+
+    def limit(self) -> float:
+        if self.seconds:
+            return self.seconds
+        steps = 0 if self.reference is None else self.reference.t_end / self.reference.h
+        return FILE_SECONDS + FILE_SECONDS_PER_STEP * steps
 
 
-def _reference(s, tap_list):
-    """The page's run of the diagram: ODE4 at h, the signals at the TOWS_c samples."""
-    cd = s.diagram.compile()
-    sol = solve_ivp(cd.rhs, (0.0, s.t_end), cd.x0, method=ODE4, dt=s.h)
-    n = int(np.sum(sol.t < s.t_end - 1e-9 * s.h))     # SampleCLK: t = kh < t_end
-    idx = np.unique(np.linspace(0, n - 1, min(n, MAX_SAMPLES)).round().astype(int))
-    t, y = sol.t[idx], sol.y[:, idx]
-    return n, idx, t, {var: cd.signal(src, t, y, port) for var, src, port in tap_list}
+def _samples(n: int) -> np.ndarray:
+    """The compared samples of a run of n samples: every stride-th, and the last."""
+    stride = max(1, math.ceil((n - 1) / (MAX_SAMPLES - 1)))
+    return np.unique(np.r_[np.arange(0, n, stride), n - 1])
+
+
+def _n_samples(t_end: float, h: float) -> int:
+    """How many samples a SampleCLK at h writes before t_end (t = kh < t_end)."""
+    return int(np.sum(np.arange(int(round(t_end / h)) + 2) * h < t_end - 1e-9 * h))
+
+
+def _key(cd, t_end: float, h: float) -> str:
+    return json.dumps({"states": cd.state_names, "x0": cd.x0.tolist(), "t_end": t_end,
+                       "h": h})
+
+
+def _full_run(run) -> tuple[int, np.ndarray, np.ndarray]:
+    """The page's run of a diagram: ODE4 at h from 0 to t_end; (samples, their
+    indices, the states there)."""
+    cd = run.diagram.compile()
+    n = _n_samples(run.t_end, run.h)
+    idx = _samples(n)
+    if cd.n_states == 0:                   # a subsystem of sources and functions
+        return n, idx, np.zeros((0, idx.size))
+    sol = solve_ivp(cd.rhs, (0.0, run.t_end), cd.x0, method=ODE4, dt=run.h)
+    return n, idx, sol.y[:, idx]
+
+
+def _stored_run(name: str, run, store) -> tuple[int, np.ndarray, np.ndarray]:
+    """The stored states of ``name``'s run, checked against ODE4 on SEGMENTS stretches
+    (raises AssertionError saying how to refresh the file)."""
+    cd = run.diagram.compile()
+    redo = ("; if the model changed on purpose, rewrite the stored runs: python "
+            "tests/diagram/test_xcos.py --refresh")
+    if f"{name}.meta" not in store:
+        raise AssertionError(f"{name}: no stored run in {REFERENCE.name}{redo}")
+    meta = json.loads(str(store[f"{name}.meta"]))
+    if meta["key"] != _key(cd, run.t_end, run.h):
+        raise AssertionError(f"{name}: the stored run has other states, initial values or "
+                             f"run settings ({meta['key']}){redo}")
+    n, X = meta["n"], store[f"{name}.x"]
+    idx = _samples(n)
+    scale = np.maximum(np.max(np.abs(X), axis=1, initial=0.0), 1e-300)
+    segments = np.linspace(0, idx.size - 2, SEGMENTS).round().astype(int)
+    for j in np.unique(segments) if cd.n_states else []:
+        k0, k1 = int(idx[j]), int(idx[j + 1])
+        sol = solve_ivp(cd.rhs, (k0 * run.h, k1 * run.h), X[:, j], method=ODE4, dt=run.h)
+        d = float(np.max(np.abs(sol.y[:, -1] - X[:, j + 1]) / scale))
+        if not d <= 1e-9:
+            raise AssertionError(f"{name}: ODE4 from the stored state at t = "
+                                 f"{k0 * run.h:g} s does not reach the stored one at "
+                                 f"{k1 * run.h:g} s (off by {d:.2g} of the largest "
+                                 f"state){redo}")
+    return n, idx, X
+
+
+def _reference(c: Case, store):
+    """(samples, indices, times, {variable: signal}) of the page's run of case c."""
+    n, idx, X = _stored_run(c.name, c.reference, store)
+    cd = c.reference.diagram.compile()
+    t = idx * c.reference.h
+    return n, idx, t, {var: cd.signal(src, t, X, port) for var, src, port in c.taps}
+
+
+def _models(s) -> list:
+    """The page's models that run (the ones a subsystem shown on its own is part of)."""
+    return [f.diagram for f in STORED if f.notebook == s.notebook and _runnable(f)]
+
+
+def _shipped(s) -> Any:
+    """The diagram the book writes for a stored one (xcos.runnable)."""
+    return xcos.runnable(s.diagram, _models(s))[0]
 
 
 def _page_case(s) -> Case:
     tol, why = TOLERANCES.get(s.name, (DEFAULT_TOL, ""))
-    taps = xcos.taps(s.diagram, s.t_end, s.h) if _runnable(s) else []
-    ranges = xcos.scope_ranges(s.diagram, s.t_end, s.h)       # as the book's files
-    return Case(s.name, xcos.zcos_bytes(s.diagram, s.t_end, s.h, ranges), taps, s, tol,
-                why)
+    d = _shipped(s)
+    ranges = xcos.scope_ranges(d, s.t_end, s.h)               # as the book's files
+    return Case(s.name, xcos.zcos_bytes(d, s.t_end, s.h, ranges),
+                xcos.taps(d, s.t_end, s.h), _Run(d, s.t_end, s.h), tol, why)
 
 
 def variants_diagram() -> Diagram:
@@ -232,6 +328,14 @@ def variants_diagram() -> Diagram:
     return d
 
 
+def ramp_diagram() -> Diagram:
+    r = Diagram("ramp")
+    r.add("ramp", "Ramp", slope=2.0, start_time=0.5, initial_output=1.0)
+    r.add("int", "Integrator").add("scope", "Scope")
+    r.connect("ramp", "int").connect("int", "scope", label="$x$")
+    return r
+
+
 @dataclass
 class _Run:
     diagram: Diagram
@@ -239,16 +343,23 @@ class _Run:
     h: float
 
 
+#: The extra models (name -> (diagram, t_end, h)) whose runs REFERENCE stores too.
+def _extra_runs() -> dict[str, _Run]:
+    good = next(s for s in STORED if s.name == "p6_01")
+    other = Diagram.from_description(good.diagram.describe())
+    other._blocks["Gain"].params["gain"] *= 1.001           # the page runs another model
+    return {"blocks": _Run(variants_diagram(), 2.0, 1e-3),
+            "ramp": _Run(ramp_diagram(), 2.0, 1e-3),
+            "fault_signal": _Run(other, good.t_end, good.h)}
+
+
 def _extra_cases() -> list[Case]:
-    d = variants_diagram()
-    ok = Case("blocks", xcos.zcos_bytes(d, 2.0, 1e-3), xcos.taps(d, 2.0, 1e-3),
-              _Run(d, 2.0, 1e-3), 1e-6)
-    r = Diagram("ramp")
-    r.add("ramp", "Ramp", slope=2.0, start_time=0.5, initial_output=1.0)
-    r.add("int", "Integrator").add("scope", "Scope")
-    r.connect("ramp", "int").connect("int", "scope", label="$x$")
-    ramp = Case("ramp", xcos.zcos_bytes(r, 2.0, 1e-3), xcos.taps(r, 2.0, 1e-3),
-                _Run(r, 2.0, 1e-3), 3e-4,
+    runs = _extra_runs()
+    b, r = runs["blocks"], runs["ramp"]
+    ok = Case("blocks", xcos.zcos_bytes(b.diagram, 2.0, 1e-3),
+              xcos.taps(b.diagram, 2.0, 1e-3), b, 1e-6)
+    ramp = Case("ramp", xcos.zcos_bytes(r.diagram, 2.0, 1e-3),
+                xcos.taps(r.diagram, 2.0, 1e-3), r, 3e-4,
                 "Xcos's RAMP (Scilab 6.1) under the fixed-step solver: its integral "
                 "gains 1.001e-3 in the step after the start time (its zero crossing) "
                 "and keeps it, while ODE4 is exact here (a piecewise quadratic, to "
@@ -263,69 +374,116 @@ def _extra_cases() -> list[Case]:
             if item.filename == "content.xml":
                 data = data[: len(data) // 2]              # cut in the middle
             zout.writestr(item, data)
-    broken = Case("fault_import", buf.getvalue(), _page_case(good).taps, good)
+    taps = xcos.taps(good.diagram, good.t_end, good.h)
+    broken = Case("fault_import", buf.getvalue(), taps, _Run(good.diagram, good.t_end,
+                                                             good.h))
     stop = Diagram("log of a negative number")
     stop.add("c", "Constant", value=-1.0).add("ln", "Math Function", function="log")
     stop.add("s", "Scope").connect("c", "ln").connect("ln", "s", label="$y$")
     stops = Case("fault_stop", xcos.zcos_bytes(stop, 1.0, 0.1),
                  xcos.taps(stop, 1.0, 0.1), None)
-    other = Diagram.from_description(good.diagram.describe())
-    other._blocks["Gain"].params["gain"] *= 1.001           # the page runs another model
-    differs = Case("fault_signal", raw, _page_case(good).taps,
-                   _Run(other, good.t_end, good.h))
-    return [ok, ramp, broken, stops, differs]
+    differs = Case("fault_signal", raw, taps, runs["fault_signal"])
+    # the subsystem 6.27 shows on its own, with free Inports, as the book once shipped
+    # it: Scilab 6.1 never returns from simulating it (last: no restart after it)
+    alone = next(s for s in STORED if s.name == "p6_27_2")
+    hangs = Case("fault_hang", xcos.zcos_bytes(alone.diagram, alone.t_end, alone.h),
+                 [("Q", "Q", 1)], None, seconds=15.0)
+    return [ok, ramp, broken, stops, differs, hangs]
+
+
+def _all_runs() -> dict[str, _Run]:
+    """Every run REFERENCE stores: the shipped page models and the extra ones."""
+    runs = {s.name: _Run(_shipped(s), s.t_end, s.h) for s in STORED}
+    runs.update(_extra_runs())
+    return runs
+
+
+def _refresh_one(name: str) -> tuple[str, dict, str]:
+    run = _all_runs()[name]
+    t0 = time.perf_counter()
+    n, idx, X = _full_run(run)
+    meta = json.dumps({"n": n, "key": _key(run.diagram.compile(), run.t_end, run.h)})
+    return name, {f"{name}.x": X, f"{name}.meta": np.array(meta)}, (
+        f"{name:12s} {n:7d} samples, {time.perf_counter() - t0:6.1f} s")
+
+
+def refresh(path: Path = REFERENCE, processes: int = 2) -> None:
+    """Rewrite the stored runs (the page's ODE4 runs at the compared samples)."""
+    from multiprocessing import Pool
+    arrays = {}
+    runs = _all_runs()
+    names = sorted(runs, key=lambda k: -runs[k].t_end / runs[k].h)     # longest first
+    with Pool(processes) as pool:
+        for name, arr, line in pool.imap_unordered(_refresh_one, names):
+            arrays.update(arr)
+            print(line, flush=True)
+    np.savez_compressed(path, **dict(sorted(arrays.items())))
+    print(f"wrote {path} ({path.stat().st_size / 1e3:.0f} kB)")
 
 
 SCILAB_TIME: list[float] = []   # wall time of each Scilab process
 
 FAULTS = {"fault_import": "import failed", "fault_stop": "simulation failed",
-          "fault_signal": "differs by"}
+          "fault_signal": "differs by", "fault_hang": "no answer from Scilab"}
 
 
-def _run_scilab(cmd, cases, tmp) -> str:
-    """All cases in one Scilab process; after a crash, the rest in a new one."""
+def _status(tmp: Path, c: Case) -> str:
+    f = tmp / f"{c.name}.status"
+    return f.read_text().strip() if f.exists() else ""
+
+
+def _run_scilab(cmd, cases, tmp, work=None) -> str:
+    """All cases in one Scilab process, each under its own time limit (Case.limit);
+    after a crash or a hang, the rest in a new process. ``work()`` (the page's runs)
+    is done meanwhile."""
     out_all = ""
     todo = list(cases)
-    refs_done = False
-    refs = {}
     while todo:
         lines = [_SCRIPT]
         for c in todo:
             f = tmp / f"{c.name}.zcos"
             f.write_bytes(c.zcos)
             names = " ".join(f'"{v}"' for v, _, _ in c.taps)
-            lines.append(f'run_one("{f}", "{tmp / c.name}", [{names}]);')
+            rows = "[]"
+            if c.reference is not None:
+                rows = "[" + " ".join(str(i + 1) for i in _samples(
+                    _n_samples(c.reference.t_end, c.reference.h))) + "]"
+            lines.append(f'run_one("{f}", "{tmp / c.name}", [{names}], {rows});')
         script = tmp / "run.sce"
         script.write_text("\n".join(lines) + "\n")
         log = tmp / "scilab.log"
         t0 = time.perf_counter()
         with open(log, "w") as fh:
             proc = subprocess.Popen(cmd + [str(script)], stdout=fh,
-                                    stderr=subprocess.STDOUT, cwd=tmp)
-            done = threading.Thread(target=lambda: (proc.wait(), SCILAB_TIME.append(
-                time.perf_counter() - t0)))
-            done.start()
-            if not refs_done:          # the page's runs, while Scilab runs
-                for c in cases:
-                    if c.taps and c.reference is not None:
-                        refs[c.name] = _reference(c.reference, c.taps)
-                refs_done = True
-            done.join(timeout=600)
-            if done.is_alive():
-                proc.kill()
-                raise RuntimeError(f"Scilab did not finish in 600 s; its log: {log}")
+                                    stderr=subprocess.STDOUT, cwd=tmp,
+                                    start_new_session=True)
+        if work is not None:
+            work()
+            work = None
+        hung = None
+        while proc.poll() is None:
+            started = [c for c in todo if _status(tmp, c) == "started"]
+            if started:
+                c = started[-1]
+                age = time.time() - (tmp / f"{c.name}.status").stat().st_mtime
+                if age > c.limit():
+                    hung = c
+                    os.killpg(proc.pid, signal.SIGKILL)
+                    proc.wait()
+                    break
+            time.sleep(0.2)
+        SCILAB_TIME.append(time.perf_counter() - t0)
         out = log.read_text(errors="replace")
         out_all += out
-        crashed = [c for c in todo
-                   if (tmp / f"{c.name}.status").exists()
-                   and (tmp / f"{c.name}.status").read_text().strip() == "started"]
-        if not crashed:
+        stuck = [c for c in todo if _status(tmp, c) == "started"]
+        if not stuck:
             break
-        (tmp / f"{crashed[0].name}.status").write_text(
-            "Scilab crashed: " + _tail(out))
-        k = todo.index(crashed[0])
-        todo = todo[k + 1:]
-    return out_all, refs
+        c = stuck[0]
+        (tmp / f"{c.name}.status").write_text(
+            f"no answer from Scilab in {c.limit():.0f} s (stopped)" if c is hung
+            else "Scilab crashed: " + _tail(out))
+        todo = todo[todo.index(c) + 1:]
+    return out_all
 
 
 @pytest.fixture(scope="module")
@@ -339,9 +497,19 @@ def scilab_runs(tmp_path_factory):
         print("\n" + "!" * 88 + "\n" + msg + "\n" + "!" * 88)
         pytest.skip(msg)
     tmp = tmp_path_factory.mktemp("xcos")
-    cases = [_page_case(s) for s in STORED] + _extra_cases()
     t0 = time.perf_counter()
-    out, refs = _run_scilab(cmd, cases, tmp)
+    cases = [_page_case(s) for s in STORED] + _extra_cases()
+    refs: dict[str, Any] = {}
+
+    def work():                 # the page's runs, while Scilab runs
+        store = np.load(REFERENCE) if REFERENCE.exists() else {}
+        for c in cases:
+            if c.taps and c.reference is not None:
+                try:
+                    refs[c.name] = _reference(c, store)
+                except AssertionError as exc:
+                    refs[c.name] = str(exc)
+    out = _run_scilab(cmd, cases, tmp, work)
     wall = time.perf_counter() - t0
     results = {c.name: _check(c, tmp, refs.get(c.name), out) for c in cases}
     return cases, results, wall
@@ -349,25 +517,26 @@ def scilab_runs(tmp_path_factory):
 
 def _check(c: Case, tmp: Path, ref, out: str) -> tuple[list[str], str]:
     """(problems, report line) of one case."""
-    status = tmp / f"{c.name}.status"
-    msg = status.read_text().strip() if status.exists() else "not run"
+    msg = _status(tmp, c) or "not run"
     if not c.taps:
         if msg != "imported":
             return [f"{c.name}: {msg}"], f"{c.name:12s} {msg}"
-        return [], f"{c.name:12s} imported (a subsystem on its own, not run)"
+        return [], f"{c.name:12s} imported"
     if msg != "ok":
         return [f"{c.name}: {msg}"], f"{c.name:12s} {msg.splitlines()[0]}"
+    if isinstance(ref, str):
+        return [ref], f"{c.name:12s} {ref}"
     n, idx, t_ref, yref = ref
-    runs = {v: np.loadtxt(tmp / f"{c.name}.{v}.txt", ndmin=2) for v, _, _ in c.taps}
     problems, worst = [], 0.0
     for v, _, _ in c.taps:
-        r = runs[v]
-        if r.shape[0] != n:
-            problems.append(f"{c.name}: Scilab stored {r.shape[0]} samples of {v}, the "
+        r = np.loadtxt(tmp / f"{c.name}.{v}.txt", ndmin=2)
+        n_sci, r = int(r[0, 0]), r[1:]
+        if n_sci != n:
+            problems.append(f"{c.name}: Scilab stored {n_sci} samples of {v}, the "
                             f"page's run has {n}")
             continue
-        r = r[idx]
-        if not np.allclose(r[:, 0], t_ref, rtol=0, atol=1e-8 * c.reference.t_end):
+        if not (r.shape[0] == idx.size
+                and np.allclose(r[:, 0], t_ref, rtol=0, atol=1e-8 * c.reference.t_end)):
             problems.append(f"{c.name}: {v} sampled at other times than the page's run")
             continue
         yr = np.asarray(yref[v], dtype=float).reshape(-1, idx.size).T
@@ -391,8 +560,8 @@ def test_every_diagram_runs_in_scilab(scilab_runs):
         print(line)
         problems += p
     print(f"Scilab test: {len(cases)} models, {wall:.1f} s wall time; Scilab itself "
-          f"{' + '.join(f'{t:.1f}' for t in SCILAB_TIME)} s (one process unless one "
-          f"crashed), the page's runs computed meanwhile")
+          f"{' + '.join(f'{t:.1f}' for t in SCILAB_TIME)} s (one process, and one more "
+          f"after each crash or hang), the page's runs checked meanwhile")
     assert not problems, "\n".join(problems)
 
 
@@ -416,10 +585,11 @@ def _tail(out: str) -> str:
     return "\n".join(keep[-15:])
 
 
-def test_a_subsystem_shown_alone_is_the_one_the_full_model_runs():
-    """The diagrams that show one subsystem on its own (free Inports) are opened in
-    Scilab, not simulated alone: each is, block for block, a subsystem of its page's
-    full model, which is simulated."""
+def test_a_subsystem_shown_alone_ships_as_a_model_that_runs():
+    """The diagrams that show one subsystem on its own (free Inports: Scilab hangs
+    simulating such a file, fault_hang) are each, block for block, a subsystem of
+    their page's full model, and ship with their Inports as Constants holding the
+    values the full model feeds them at t = 0; the rest unchanged."""
     def subsystems(desc):
         for sub in (desc.get("subsystems") or {}).values():
             yield sub
@@ -427,19 +597,114 @@ def test_a_subsystem_shown_alone_is_the_one_the_full_model_runs():
     alone = [s for s in STORED if not _runnable(s)]
     assert len(alone) == 8
     for s in alone:
-        full = [f for f in STORED if f.notebook == s.notebook and _runnable(f)]
-        inside = [sub for f in full for sub in subsystems(f.diagram.describe())]
+        inside = [sub for f in _models(s) for sub in subsystems(f.describe())]
         assert s.diagram.describe() in inside, s.name
+        d, note = xcos.runnable(s.diagram, _models(s))
+        assert "inputs are Constants" in note
+        d.compile()                                  # runs on its own
+        for b in s.diagram._blocks.values():
+            held = d._blocks[b.name]
+            assert held.type == ("Constant" if b.type == "Inport" else b.type)
+            assert (held.at, held.flip) == (b.at, b.flip)
+    s = next(s for s in STORED if s.name == "p6_27_2")      # P1 = P2 = 8 MPa at t = 0
+    d, _ = xcos.runnable(s.diagram, _models(s))
+    assert d._blocks["P1"].params["value"] == d._blocks["P2"].params["value"] == 8e6
+    with pytest.raises(xcos.XcosError, match="Xcos would hang"):
+        xcos.runnable(s.diagram, [])
+
+
+def _xml(d, t_end=1.0, h=0.1) -> str:
+    with zipfile.ZipFile(io.BytesIO(xcos.zcos_bytes(d, t_end, h))) as z:
+        return z.read("content.xml").decode()
+
+
+def _block(xml: str, label: str) -> tuple[str, list[str]]:
+    """The opening tag of the block with identifier ``label`` and its ports' tags."""
+    m = re.search(r'<BasicBlock id="([^"]+)"[^>]*value="' + re.escape(label) + '"[^>]*>',
+                  xml)
+    assert m, label
+    ports = re.findall(r'<(?:ExplicitInputPort|ExplicitOutputPort)[^>]*parent="'
+                       + re.escape(m.group(1)) + '".*?</\\w+Port>', xml)
+    return m.group(0), ports
+
+
+def test_a_flipped_block_is_mirrored_with_its_ports_on_the_other_sides():
+    """flip=True in the book (a left-pointing triangle) is Xcos's mirror, not its flip
+    (up-down): inputs on the right side, outputs on the left."""
+    d = Diagram("flip")
+    d.add("c", "Constant", value=1.0, at=(0, 0))
+    d.add("g", "Gain", gain=2.0, at=(1, 0), flip=True)
+    d.add("k", "Gain", gain=3.0, at=(2, 0))
+    d.add("s", "Scope", at=(3, 0))
+    d.connect("c", "g").connect("g", "k").connect("k", "s")
+    xml = _xml(d)
+    for name, mirrored in (("g", True), ("k", False)):
+        tag, ports = _block(xml, name)
+        assert ("mirror=true" in tag) == mirrored and "flip=true" not in tag
+        w = float(re.search(r'width="([^"]+)"', xml[xml.index(tag):]).group(1))
+        (inp,), (outp,) = ([p for p in ports if p.startswith("<ExplicitInputPort")],
+                           [p for p in ports if p.startswith("<ExplicitOutputPort")])
+        x_in = float(re.search(r'<mxGeometry as="geometry" x="([^"]+)"', inp).group(1))
+        x_out = float(re.search(r'<mxGeometry as="geometry" x="([^"]+)"', outp).group(1))
+        if mirrored:
+            assert x_in >= w and x_out < 0          # in on the right, out on the left
+            assert "align=right" in inp and "rotation=180" in inp
+            assert "align=left" in outp and "rotation=180" in outp
+        else:
+            assert x_in < 0 and x_out >= w
+            assert "align=left" in inp and "rotation=0" in inp
+
+
+def test_links_blocks_and_superblock_ports_are_named_on_the_canvas():
+    s = next(s for s in STORED if s.name == "p6_01")
+    xml = _xml(s.diagram, s.t_end, s.h)
+    for text in ("\u03b8\u0307", "E_lost", "E\u0307_lost", "\u03b8\u0308"):  # wires
+        assert re.search(r'<ExplicitLink [^>]*value="' + text + '"', xml), text
+    assert 'value="Integrator (IC = 20)"' in xml                   # name and IC
+    assert 'value="Scope: theta, theta_dot, E_lost"' in xml       # plot window title
+    assert ('<TextBlock' in xml and
+            'plots, top to bottom: theta; theta_dot; E_lost against t (s)' in xml)
+    s = next(s for s in STORED if s.name == "p6_27_1")
+    xml = _xml(s.diagram, s.t_end, s.h)
+    for label in ("Mechanics", "Flow rate", "Chamber 1"):
+        assert f'value="{label}"' in xml
+    for port in ("P\u2081", "P\u2082", "F_a", "x", "x\u0307"):    # Mechanics'
+        assert re.search(r'<Explicit(Input|Output)Port[^>]*value="' + port + '"', xml), port
+
+
+def test_every_to_workspace_variable_follows_one_rule():
+    """Named after the wire's label in ASCII, else the signal's source (a
+    subsystem's Outport inside it): the piston position of 6.27 is x, not Mechanics."""
+    v = xcos.variable_name
+    assert v(r"$\dot\theta$", "f") == "theta_dot"
+    assert v(r"$\dot z_1$", "f") == "z1_dot"
+    assert v(r"$\dot z_1 - \dot z_2$", "f") == "z1_dot_minus_z2_dot"
+    assert v(r"$E_\mathrm{lost}$", "f") == "E_lost"
+    assert v(r"$\theta_2/\theta_1$", "f") == "theta2_over_theta1"
+    assert v(None, "Int_P1") == "Int_P1"
+    names = {s.name: [t[0] for t in xcos.taps(_shipped(s), s.t_end, s.h)] for s in STORED}
+    assert names["p6_01"] == ["theta", "theta_dot", "E_lost"]
+    assert names["p6_22"] == ["z1_dot", "z1_minus_z2"]
+    assert names["p6_27_1"] == ["x", "P1"]
+    for name, vs in names.items():
+        assert len(set(vs)) == len(vs), name
+        for var in vs:
+            assert re.fullmatch(r"[A-Za-z]\w{0,18}", var), (name, var)
 
 
 def test_the_book_links_each_pages_models(tmp_path):
     """book/_ext/ch6_book.py writes the .zcos files and offers them below the Block
-    diagram heading of each problem page."""
+    diagram heading of each problem page, with how to run them and read the results."""
     import ch6_book
 
+    files = ch6_book.xcos_files(ROOT / "book" / "problems",
+                                {"p6_24_pneumatic_servo", "p6_22_locomotive_cars"})
+    page = files["p6_24_pneumatic_servo"]
+    assert [f.name for f in page] == ["p6_24_1", "p6_24_2", "p6_24_3"]
+    assert [bool(f.note) for f in page] == [False, True, True]
+
     class App:
-        ch6_xcos = {"p6_24_pneumatic_servo": [("p6_24_1", "Problem 6.24"),
-                                              ("p6_24_2", "valve & chambers")]}
+        ch6_xcos = {"p6_24_pneumatic_servo": page}
     body = ('<section id="parameters"><h2>Parameters</h2></section>\n'
             '<section id="block-diagram">\n<h2>Block diagram<a class="headerlink" '
             'href="#block-diagram">#</a></h2>\n<p>The model.</p></section>')
@@ -450,8 +715,27 @@ def test_the_book_links_each_pages_models(tmp_path):
     head = out.index("Block diagram<a"), out.index("ch6-xcos"), out.index("The model.")
     assert head[0] < head[1] < head[2]
     assert 'href="../../_downloads/xcos/p6_24_2.zcos"' in out
-    assert "valve &amp; chambers" in out
+    for said in ("Tested with Scilab 6.1.1", "File › Open", 'xcos("p6_24_1.zcos")',
+                 "▷ Start", "<code>.time</code>", "<code>.values</code>",
+                 "MESA_GL_VERSION_OVERRIDE=3.0",
+                 "<code>p6_24_2.zcos</code>, <code>p6_24_3.zcos</code> are subsystems "
+                 "of <code>p6_24_1.zcos</code> shown on their own",
+                 "the last one is at t_end − h"):
+        assert said in out, said
+    for f in page:                                   # its variables, its last sample
+        for var in f.variables:
+            assert f"<code>{var}</code>" in out
+        assert f"= {f.t_end - f.h:.6g} s" in out
+    six22 = ch6_book.xcos_paragraph(files["p6_22_locomotive_cars"], lambda n: n)
+    assert "<code>z1_dot</code>, <code>z1_minus_z2</code>" in six22
+    assert "subsystem" not in six22
     other = {"body": body, "pathto": ctx["pathto"]}
     ch6_book._link_xcos(App(), "book/problems/p6_01_disk_viscous_friction", "", other,
                         None)
     assert other["body"] == body
+
+if __name__ == "__main__":
+    if sys.argv[1:] != ["--refresh"]:
+        sys.exit("usage: python tests/diagram/test_xcos.py --refresh  (rewrites "
+                 f"{REFERENCE.relative_to(ROOT)}: the page's ODE4 runs, a few minutes)")
+    refresh()

@@ -3,13 +3,26 @@
 Each Simulink block type maps to its Xcos palette block (:data:`XCOS_BLOCKS`, one small
 function per type below: the interface function, its dialog expressions ``exprs`` and
 the model fields the interface function would compute from them). The canvas keeps the
-book's layout (:meth:`Diagram.layout`, 40 pixels per drawing unit). Every Scope input
-(and every Outport of a subsystem exported on its own) also goes to a To Workspace block
-(``TOWS_c``) named after its signal (:func:`variable_name`), sampled by its own
-``SampleCLK`` at the step ``h``, so that a script can read a run::
+book's layout (:meth:`Diagram.layout`, 40 pixels per drawing unit); a block the book
+draws flipped (a left-pointing triangle) is Xcos's *mirrored* block (style
+``mirror=true``: inputs on its right side, outputs on its left; Xcos's ``flip`` is
+up-down). Every Scope input (and every Outport of a subsystem exported on its own)
+also goes to a To Workspace block (``TOWS_c``) named after its signal by one rule
+(:func:`variable_name`: the wire's label in ASCII, ``\\dot z_1`` -> ``z1_dot``, else
+the signal's source), sampled by its own ``SampleCLK`` at the step ``h``, so that a
+script can read a run::
 
     importXcosDiagram("p6_01.zcos"); scicos_simulate(scs_m, list(), "nw");
     theta.time, theta.values
+
+On the canvas, links carry their wire's label, blocks their name and what the book
+writes under them (an Integrator's initial condition) as their Xcos identifier, a
+superblock's ports the names of its Inports and Outports, and each Scope is named
+after its inputs' variables (the title of its plot window; a text block beside it
+says which plot is which: Xcos's scopes label their axes "t" and "y" themselves and
+have no legend parameter). A subsystem shown on its own has free Inports, and Scilab
+6.1 never returns from simulating that: :func:`runnable` gives the diagram to ship
+instead, its Inports as Constants at the values the full model feeds them at t = 0.
 
 Setup: final time ``t_end`` and Xcos's fixed-step solver "Runge-Kutta 4(5)" (solver 6;
 the step is the "maximum step size" ``h``): the classical fourth-order Runge-Kutta
@@ -43,7 +56,6 @@ import numpy as np
 from ..lti import StateSpace
 from .base import DiagramError
 from .blocktypes import Block
-from .description import plain
 
 #: Pixels per drawing unit of :mod:`ch6.diagram.layout` on the Xcos canvas.
 SCALE = 40.0
@@ -85,8 +97,10 @@ class XBlock:
     y: float = 0.0
     w: float = 40.0
     h: float = 40.0
-    flip: bool = False
-    label: str = ""
+    flip: bool = False                 # mirrored: inputs on the right, outputs on the left
+    label: str = ""                    # the identifier Xcos shows under the block
+    in_labels: list[str] = field(default_factory=list)     # a superblock's port names
+    out_labels: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -95,6 +109,7 @@ class XLink:
     dst: tuple[int, int]               # (block index, input port)
     points: list[tuple[float, float]] = field(default_factory=list)
     event: bool = False
+    label: str = ""                    # the wire's name, shown on the link
 
 
 @dataclass
@@ -494,8 +509,14 @@ def x_outport(b: Block, ctx) -> XBlock:
 def x_subsystem(b: Block, ctx) -> XBlock:
     inner = b.params["diagram"]
     child = ctx.sub(b.name).convert(inner)
+
+    def names(kind: str, n: int) -> list[str]:
+        ports = {int(p.params["port"]): canvas_text(p.shown_name)
+                 for p in inner._blocks.values() if p.type == kind}
+        return [ports.get(k, "") for k in range(1, n + 1)]
     return XBlock("SUPER_f", "super", simtype=0, blocktype="h", dep_ut=(False, False),
-                  ins=_inh(b.n_in), outs=_inh(b.n_out), child=child, tag="SuperBlock")
+                  ins=_inh(b.n_in), outs=_inh(b.n_out), child=child, tag="SuperBlock",
+                  in_labels=names("Inport", b.n_in), out_labels=names("Outport", b.n_out))
 
 
 #: Simulink block type -> (its Xcos block, in words for the book; the mapping function).
@@ -542,14 +563,87 @@ def xcos_block(block_type: str) -> str:
 
 
 # -- signal names ------------------------------------------------------------------------
+#: The longest variable name a To Workspace block (TOWS_c) accepts.
+MAX_NAME = 19
+_OPS = {"-": "_minus_", "+": "_plus_", "/": "_over_", "*": "_times_", r"\cdot": "_times_",
+        "^": "_pow_"}
+_GREEK = {"alpha": "α", "beta": "β", "gamma": "γ", "delta": "δ", "epsilon": "ε",
+          "zeta": "ζ", "eta": "η", "theta": "θ", "lambda": "λ", "mu": "μ", "nu": "ν",
+          "xi": "ξ", "pi": "π", "rho": "ρ", "sigma": "σ", "tau": "τ", "phi": "φ",
+          "chi": "χ", "psi": "ψ", "omega": "ω", "Gamma": "Γ", "Delta": "Δ",
+          "Theta": "Θ", "Lambda": "Λ", "Pi": "Π", "Sigma": "Σ", "Phi": "Φ", "Psi": "Ψ",
+          "Omega": "Ω"}
+_SUB_DIGITS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+
+
+def _untex(label: str) -> str:
+    s = label.replace("$", "")
+    return re.sub(r"\\(mathrm|text|mathit|operatorname)\s*\{([^}]*)\}", r"{\2}", s)
+
+
+def _subscripts(s: str, glue: Callable[[str, str], str]) -> str:
+    """``x_1``, ``x_{in}``, ``x_\\theta`` -> ``glue(base, subscript)`` applied in place."""
+    return re.sub(r"_\s*(?:\{([^}]*)\}|\\([A-Za-z]+)|([A-Za-z0-9]))",
+                  lambda m: glue("", m.group(1) or m.group(2) or m.group(3)), s)
+    # one character without braces, as TeX reads it
+
+
 def variable_name(label: str | None, fallback: str) -> str:
-    """A Scilab variable name for a signal: its label without TeX (``\\dot\\theta`` ->
-    ``theta_dot``), else the name of the block it comes from."""
-    s = plain(label) if label else fallback
-    s = re.sub(r"\W+", "_", s).strip("_")
+    """The Scilab variable a To Workspace block writes a signal to, by one rule.
+
+    The name is the signal's wire label, spelled in ASCII (else ``fallback``, the name
+    of the signal at its source): TeX commands lose their backslash (``\\theta`` ->
+    ``theta``); a one-character subscript follows its symbol directly (``z_1`` ->
+    ``z1``), a longer one after an underscore (``E_\\mathrm{lost}`` -> ``E_lost``); a dot
+    accent becomes the suffix ``_dot`` (``\\dot\\theta`` -> ``theta_dot``, ``\\dot z_1``
+    -> ``z1_dot``; two dots ``_ddot``); an operator becomes a word (``z_1 - z_2`` ->
+    ``z1_minus_z2``; ``/`` is ``_over_``); anything else that cannot be in a name
+    becomes ``_``. At most :data:`MAX_NAME` characters (TOWS_c's limit).
+    """
+    if not label:
+        s = re.sub(r"\W+", "_", fallback).strip("_")
+        return ("s_" + s if not s or s[0].isdigit() else s)[:MAX_NAME].rstrip("_")
+    s = _subscripts(_untex(label), lambda _, sub: sub if len(sub) == 1 else "_" + sub)
+    s = re.sub(r"\\(ddot|dot)\s*(?:\{\s*\\?([A-Za-z]\w*)\s*\}|\\?([A-Za-z]\w*))",
+               lambda m: (m.group(2) or m.group(3)) + "_" + m.group(1), s)
+    for op, word in _OPS.items():
+        s = s.replace(op, word)
+    s = re.sub(r"\W+", "_", s.replace("\\", "")).strip("_")
+    s = re.sub(r"_+", "_", s)
     if not s or s[0].isdigit():
         s = "s_" + s
-    return s[:24]
+    return s[:MAX_NAME].rstrip("_")
+
+
+def canvas_text(label: str | None) -> str:
+    """A TeX label as plain text for the Xcos canvas (``\\dot\\theta`` -> ``θ̇``,
+    ``z_1`` -> ``z₁``, ``E_\\mathrm{lost}`` -> ``E_lost``, ``\\to`` -> ``→``)."""
+    if not label:
+        return ""
+    s = _untex(label)
+
+    def sub(_, t: str) -> str:
+        return t.translate(_SUB_DIGITS) if t.isdigit() else "_" + t
+    s = _subscripts(s, sub)
+    s = re.sub(r"\\(ddot|dot)\s*(?:\{\s*(\\?[A-Za-z]+)\s*\}|(\\?[A-Za-z]+))",
+               lambda m: (m.group(2) or m.group(3))
+               + ("\u0308" if m.group(1) == "ddot" else "\u0307"), s)
+    s = re.sub(r"\\frac\s*\{([^}]*)\}\s*\{([^}]*)\}", r"\1/\2", s)
+    s = s.replace(r"\to", "→").replace(r"\cdot", "·").replace(r"\times", "×")
+    s = re.sub(r"\\([A-Za-z]+) ?", lambda m: _GREEK.get(m.group(1), m.group(0)[1:]), s)
+    s = s.replace("{", "").replace("}", "").replace("\\,", " ").replace("\\", "")
+    return re.sub(r"\s+", " ", s).strip()
+
+
+def block_label(b: Block) -> str:
+    """The identifier Xcos shows under a block: its name, and what the book writes
+    under its icon (an Integrator's initial condition, a Step's times)."""
+    icon, under = b.spec.glyph(b.params)
+    name = canvas_text(b.shown_name)
+    if b.type == "Subsystem":
+        name = canvas_text(icon) or name
+    under = canvas_text(under)
+    return f"{name} ({under})" if under else name
 
 
 # -- converting a diagram ----------------------------------------------------------------
@@ -641,7 +735,7 @@ class _Converter:
                 raise XcosError(f"block {self.ctx.prefix}{b.name!r}: no Xcos mapping for "
                                 f"the block type {b.type!r}")
             xb = XCOS_BLOCKS[b.type][1](b, self.ctx)
-            xb.label = b.shown_name
+            xb.label = block_label(b)
             _geometry(self.lay, b.name, xb, self.y_top, self.x_left)
             self.index[b.name] = self.add(xb)
 
@@ -665,17 +759,35 @@ class _Converter:
         sb = self.xd.blocks[si]
         if b.type == "Scope":
             self._clocked(si, sb.x + sb.w / 2 - 20, sb.y - 55)
-        for k in range(1, (b.n_in if b.type == "Scope" else 1) + 1):
-            self._tap(b, si, sb, k)
+        names = [self._tap(b, si, sb, k)
+                 for k in range(1, (b.n_in if b.type == "Scope" else 1) + 1)]
+        if b.type == "Scope":
+            self._name_scope(b, sb, names)
 
-    def _tap(self, b, si: int, sb: XBlock, k: int) -> None:
+    def _name_scope(self, b, sb: XBlock, names: list[str]) -> None:
+        """A Scope's name (its plot window's title, CSCOPE/CMSCOPE's last parameter)
+        lists its inputs by their To Workspace variables, top plot first; a text block
+        under it says the same on the canvas. Xcos's scopes label their axes "t" and
+        "y" themselves and have no legend parameter."""
+        title = f"{canvas_text(b.shown_name)}: " + ", ".join(names)
+        sb.exprs[-1] = title
+        sb.label = title
+        key = ("plots, top to bottom: " if len(names) > 1 else "plot: ")
+        note = XBlock("TEXT_f", "", tag="TextBlock", x=sb.x - 20, y=sb.y - 85,
+                      w=max(120.0, 7.0 * (len(key) + len(" ".join(names)) + 4)), h=20,
+                      label=key + "; ".join(names) + " against t (s)")
+        self.add(note)
+
+    def _tap(self, b, si: int, sb: XBlock, k: int) -> str:
         """Input ``k`` of sink ``b`` also to a To Workspace right of it, its clock above
         it, fed through a split on the input wire, routed below the sink."""
         w = next(w for w in self.diagram._wires if w.dst == b.name and w.dst_port == k)
-        var = variable_name(self.labels.get((w.src, w.src_port)),
-                            f"{w.src}_{w.src_port}" if w.src_port > 1 else w.src)
+        var = variable_name(*_source_name(self.diagram, w.src, w.src_port,
+                                          self.labels.get((w.src, w.src_port))))
+        base, n = var, 1
         while var in self.used:
-            var += "_"
+            n += 1
+            var = f"{base[:MAX_NAME - 1 - len(str(n))]}_{n}"
         self.used.add(var)
         self.ctx.taps.append((var, f"{self.ctx.prefix}{b.name}", k))
         tw = tows(var, self.ctx.buffer)
@@ -697,27 +809,52 @@ class _Converter:
         x_in = tw.x - 10 * k
         self.xd.links.append(XLink((spi, 2), (ti, 1), [(xs, below), (x_in, below),
                                                        (x_in, tw.y + tw.h / 2)]))
+        return var
 
     def _links(self) -> None:
         """The wires; an output feeding several inputs goes through a SPLIT_f."""
         for (src, sp), ds in self.dests.items():
             s = (self.index[src], sp)
+            name = canvas_text(self.labels.get((src, sp)))
             if len(ds) == 1:
                 (dst, pts), = ds
                 self.xd.links.append(XLink(s, dst, [self.px(p)
-                                                    for p in (pts or [])[1:-1]]))
+                                                    for p in (pts or [])[1:-1]],
+                                           label=name))
                 continue
             polys = [pts for _, pts in ds if pts]
             split_at = _branch_point(polys)
             si = self.add(_split(*self.px(split_at), len(ds)))
             first = polys[0] if polys else []
             k0 = first.index(split_at) if split_at in first else 0
-            self.xd.links.append(XLink(s, (si, 1), [self.px(q) for q in first[1:k0]]))
+            self.xd.links.append(XLink(s, (si, 1), [self.px(q) for q in first[1:k0]],
+                                       label=name))
             for k, (dst, pts) in enumerate(ds, start=1):
                 mid = []
                 if pts and split_at in pts:
                     mid = [self.px(q) for q in pts[pts.index(split_at) + 1:-1]]
                 self.xd.links.append(XLink((si, k), dst, mid))
+
+
+def _source_name(diagram, src: str, port: int, label: str | None
+                 ) -> tuple[str | None, str]:
+    """(label, fallback) naming the signal leaving output ``port`` of block ``src``:
+    the wire's label; else, out of a subsystem, the name of its Outport inside (the
+    label of the wire into it, else the Outport's name); else the block's name (and
+    ``_k`` for its output k > 1)."""
+    b = diagram._blocks[src]
+    if label:
+        return label, src
+    if b.type == "Subsystem":
+        inner = b.params["diagram"]
+        out = next((o for o in inner._blocks.values() if o.type == "Outport"
+                    and int(o.params["port"]) == port), None)
+        if out is not None:
+            w = next((w for w in inner._wires if w.dst == out.name), None)
+            if w is not None and w.label:
+                return w.label, out.name
+            return (out.shown_name if "$" in out.shown_name else None), out.name
+    return None, f"{src}_{port}" if port > 1 else src
 
 
 def _split(x: float, y: float, n: int) -> XBlock:
@@ -801,13 +938,41 @@ def _strings(as_: str, values: list[str]) -> str:
             f'</ScilabString>')
 
 
-def _port_xml(kind: str, pid: str, parent: str, k: int, size=None) -> str:
+#: Port styles as Xcos writes them: a block's inputs on its left, its outputs on its
+#: right; a mirrored block (the book's flipped one: a left-pointing triangle) has them
+#: the other way round, rotated by 180 degrees.
+PORT_STYLE = {
+    ("ExplicitInputPort", False): "align=left;verticalAlign=middle;spacing=10.0;rotation=0",
+    ("ExplicitInputPort", True): "align=right;verticalAlign=middle;spacing=10.0;rotation=180",
+    ("ExplicitOutputPort", False): "align=right;verticalAlign=middle;spacing=10.0;rotation=0",
+    ("ExplicitOutputPort", True): "align=left;verticalAlign=middle;spacing=10.0;rotation=180",
+    ("ControlPort", False): "align=center;verticalAlign=top;spacing=10.0;rotation=90",
+    ("CommandPort", False): "align=center;verticalAlign=bottom;spacing=10.0;rotation=90",
+}
+_PORT = 8.0          # a port's size (pixels)
+
+
+def _port_geometry(kind: str, k: int, n: int, xb: XBlock) -> tuple[float, float]:
+    """Where port ``k`` of ``n`` of ``kind`` sits, relative to the block's corner."""
+    if kind in ("ControlPort", "CommandPort"):
+        return (xb.w * k / (n + 1) - _PORT / 2,
+                -_PORT if kind == "ControlPort" else xb.h)
+    left = (kind == "ExplicitInputPort") != xb.flip
+    return (-_PORT if left else xb.w, xb.h * k / (n + 1) - _PORT / 2)
+
+
+def _port_xml(kind: str, pid: str, parent: str, k: int, n: int, xb: XBlock, size=None,
+              label: str = "") -> str:
     dims = ""
     if size is not None:
         dims = (f' dataType="REAL_MATRIX" dataColumns="{size[1]}" '
                 f'dataLines="{size[0]}"')
+    style = f"{kind};" + PORT_STYLE[(kind, xb.flip and kind.startswith("Explicit"))]
+    x, y = _port_geometry(kind, k, n, xb)
     return (f'<{kind} id="{pid}" parent="{parent}" ordering="{k}"{dims} '
-            f'initialState="0.0" style="" value=""/>')
+            f'initialState="0.0" style="{style}" value={quoteattr(label)}>'
+            f'<mxGeometry as="geometry" x="{_f(x)}" y="{_f(y)}" width="{_f(_PORT)}" '
+            f'height="{_f(_PORT)}"/></{kind}>')
 
 
 def _diagram_xml(xd: XDiagram, ids: _Ids, root_id: str, layer_id: str) -> list[str]:
@@ -827,7 +992,12 @@ def _block_xml(xb: XBlock, ids: _Ids, layer_id: str) -> tuple[list[str], dict]:
     """The XML of one block (a superblock's contents included) and of its ports; the
     ids of its ports by kind."""
     bid = ids()
-    style = xb.iface + (";flip=true" if xb.flip else "")
+    if xb.tag == "TextBlock":                 # a note on the canvas (TEXT_f)
+        return [f'<TextBlock id="{bid}" parent="{layer_id}" interfaceFunctionName='
+                f'"TEXT_f" style="TEXT_f" value={quoteattr(xb.label)}>'
+                f'<mxGeometry as="geometry" x="{_f(xb.x)}" y="{_f(xb.y)}" '
+                f'width="{_f(xb.w)}" height="{_f(xb.h)}"/></TextBlock>'], {}
+    style = xb.iface + (";mirror=true" if xb.flip else "")
     value = f' value={quoteattr(xb.label)}' if xb.label else ""
     out = [f'<{xb.tag} id="{bid}" parent="{layer_id}" interfaceFunctionName="{xb.iface}"'
            f' blockType="{xb.blocktype}" dependsOnU="{int(xb.dep_ut[0])}"'
@@ -849,15 +1019,16 @@ def _block_xml(xb: XBlock, ids: _Ids, layer_id: str) -> tuple[list[str], dict]:
         out += _child_xml(xb.child, ids)
     out.append(f"</{xb.tag}>")
     pd: dict[str, list[str]] = {"in": [], "out": [], "ein": [], "eout": []}
-    kinds = (("in", "ExplicitInputPort", xb.ins),
-             ("out", "ExplicitOutputPort", xb.outs),
-             ("ein", "ControlPort", [(1, 1)] * xb.evtin),
-             ("eout", "CommandPort", [(1, 1)] * xb.evtout))
-    for key, kind, sizes in kinds:
+    kinds = (("in", "ExplicitInputPort", xb.ins, xb.in_labels),
+             ("out", "ExplicitOutputPort", xb.outs, xb.out_labels),
+             ("ein", "ControlPort", [(1, 1)] * xb.evtin, []),
+             ("eout", "CommandPort", [(1, 1)] * xb.evtout, []))
+    for key, kind, sizes, labels in kinds:
         for k, size in enumerate(sizes, start=1):
             pid = ids()
             pd[key].append(pid)
-            out.append(_port_xml(kind, pid, bid, k, size))
+            label = labels[k - 1] if k <= len(labels) else ""
+            out.append(_port_xml(kind, pid, bid, k, len(sizes), xb, size, label))
     return out, pd
 
 
@@ -881,7 +1052,7 @@ def _link_xml(ln: XLink, ports: list[dict], ids: _Ids, layer_id: str) -> str:
     tag = "CommandControlLink" if ln.event else "ExplicitLink"
     pts = "".join(f'<mxPoint x="{_f(x)}" y="{_f(y)}"/>' for x, y in ln.points)
     return (f'<{tag} id="{ids()}" parent="{layer_id}" source="{s}" target="{d}" '
-            f'style="" value=""><mxGeometry as="geometry"><Array as="points">'
+            f'style="" value={quoteattr(ln.label)}><mxGeometry as="geometry"><Array as="points">'
             f'{pts}</Array></mxGeometry></{tag}>')
 
 
@@ -954,3 +1125,75 @@ def taps(diagram, t_end: float, h: float) -> list[tuple[str, str, int]]:
     """(variable name, sink block, its input port) of each To Workspace written for a
     Scope input, and of each To Workspace block of the diagram (port 1)."""
     return _content(diagram, t_end, h)[1]
+
+
+# -- a subsystem shown on its own ----------------------------------------------------------
+def _subsystem_paths(diagram, prefix: str = ""):
+    for b in diagram._blocks.values():
+        if b.type == "Subsystem":
+            inner = b.params["diagram"]
+            yield prefix + b.name, inner
+            yield from _subsystem_paths(inner, prefix + b.name + "/")
+
+
+def held_inputs(sub, full) -> list | None:
+    """The values the model ``full`` feeds the subsystem ``sub`` (a diagram equal,
+    block for block, to one of its subsystems) at t = 0, per Inport number; None if
+    ``full`` has no such subsystem."""
+    want = sub.describe()
+    path = next((p for p, inner in _subsystem_paths(full) if inner.describe() == want),
+                None)
+    if path is None:
+        return None
+    cd = full.compile()
+    with np.errstate(all="ignore"):
+        sig = cd._evaluate(0.0, cd.x0)
+    ports = {int(b.params["port"]): f"{path}/{b.name}" for b in sub._blocks.values()
+             if b.type == "Inport"}
+    return [np.asarray(sig[(ports[k], 1)], dtype=float).tolist() for k in sorted(ports)]
+
+
+def hold_inputs(sub, values: list):
+    """``sub`` as a model that runs on its own: Inport k becomes a Constant
+    ``values[k-1]`` (same name, place and displayed name); the rest is unchanged."""
+    from .description import Diagram
+    d = Diagram(sub.title)
+    for b in sub._blocks.values():
+        if b.type == "Inport":
+            d.add(b.name, "Constant", at=b.at, flip=b.flip, display_name=b.shown_name,
+                  value=values[int(b.params["port"]) - 1])
+        else:
+            d.add(b.name, b.type, at=b.at, flip=b.flip, display_name=b.display_name,
+                  **b.params)
+    for w in sub._wires:
+        d.connect(f"{w.src}:{w.src_port}", f"{w.dst}:{w.dst_port}", label=w.label)
+    return d
+
+
+def runnable(diagram, models=()) -> tuple[Any, str]:
+    """The diagram to write as a ``.zcos`` that runs, and a note saying what it is.
+
+    A diagram that compiles is itself (note ""). A subsystem shown on its own (free
+    Inports: Xcos hangs simulating such a file) is written with its inputs as sources,
+    held at the values one of ``models`` (the page's full models) feeds it at t = 0;
+    with no such model it is an :class:`XcosError`.
+    """
+    try:
+        diagram.compile()
+        return diagram, ""
+    except DiagramError:
+        pass
+    for full in models:
+        try:
+            values = held_inputs(diagram, full)
+        except DiagramError:
+            continue
+        if values is not None:
+            held = hold_inputs(diagram, values)
+            held.compile()
+            return held, (f"the subsystem {diagram.title!r} of {full.title!r} on its "
+                          f"own: its inputs are Constants at the values the full model "
+                          f"feeds it at t = 0")
+    raise XcosError(f"{diagram.title!r} does not run on its own (free Inports) and no "
+                    f"model given contains it: Xcos would hang simulating it; give the "
+                    f"full model it belongs to")
