@@ -295,9 +295,10 @@ def _shipped(s) -> Any:
 def _page_case(s) -> Case:
     tol, why = TOLERANCES.get(s.name, (DEFAULT_TOL, ""))
     d = _shipped(s)
-    ranges = xcos.scope_ranges(d, s.t_end, s.h)               # as the book's files
-    return Case(s.name, xcos.zcos_bytes(d, s.t_end, s.h, ranges),
-                xcos.taps(d, s.t_end, s.h), _Run(d, s.t_end, s.h), tol, why)
+    # as the book's files, but for the Scopes' y ranges (xcos.scope_ranges, an ODE4 run
+    # each: not what is compared, and the Scopes are off in a "nw" run)
+    data, taps = xcos.zcos_and_taps(d, s.t_end, s.h)
+    return Case(s.name, data, taps, _Run(d, s.t_end, s.h), tol, why)
 
 
 def variants_diagram() -> Diagram:
@@ -387,7 +388,7 @@ def _extra_cases() -> list[Case]:
     # it: Scilab 6.1 never returns from simulating it (last: no restart after it)
     alone = next(s for s in STORED if s.name == "p6_27_2")
     hangs = Case("fault_hang", xcos.zcos_bytes(alone.diagram, alone.t_end, alone.h),
-                 [("Q", "Q", 1)], None, seconds=15.0)
+                 [("Q", "Q", 1)], None, seconds=10.0)
     return [ok, ramp, broken, stops, differs, hangs]
 
 
@@ -611,6 +612,23 @@ def test_a_subsystem_shown_alone_ships_as_a_model_that_runs():
     assert d._blocks["P1"].params["value"] == d._blocks["P2"].params["value"] == 8e6
     with pytest.raises(xcos.XcosError, match="Xcos would hang"):
         xcos.runnable(s.diagram, [])
+
+
+def test_the_stored_runs_are_the_pages_and_a_changed_model_fails():
+    """REFERENCE holds every shipped model's run; the check re-integrates stretches of
+    it, so a model changed since (here 6.1's gain 0.1 % off) fails with the command."""
+    store = np.load(REFERENCE)
+    runs = _all_runs()
+    assert {k.rsplit(".", 1)[0] for k in store.files} == set(runs)
+    s = next(s for s in STORED if s.name == "p6_01")
+    n, idx, X = _stored_run("p6_01", runs["p6_01"], store)
+    assert n == 30000 and idx[-1] == n - 1 and X.shape == (3, idx.size)
+    other = Diagram.from_description(s.diagram.describe())
+    other._blocks["Gain"].params["gain"] *= 1.001
+    with pytest.raises(AssertionError, match="does not reach the stored one.*--refresh"):
+        _stored_run("p6_01", _Run(other, s.t_end, s.h), store)
+    with pytest.raises(AssertionError, match="other states, initial values"):
+        _stored_run("p6_01", _Run(s.diagram, s.t_end * 2, s.h), store)
 
 
 def _xml(d, t_end=1.0, h=0.1) -> str:

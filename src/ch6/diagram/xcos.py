@@ -1097,7 +1097,13 @@ _MANIFEST = ('<?xml version="1.0" encoding="UTF-8" standalone="no"?>\n'
 def zcos_bytes(diagram, t_end: float, h: float, ranges: dict | None = None) -> bytes:
     """The ``.zcos`` file of ``diagram`` (final time ``t_end``, fixed step ``h``;
     ``ranges``: the Scopes' y ranges, see :func:`scope_ranges`)."""
-    xml, _ = _content(diagram, t_end, h, ranges)
+    return zcos_and_taps(diagram, t_end, h, ranges)[0]
+
+
+def zcos_and_taps(diagram, t_end: float, h: float, ranges: dict | None = None
+                  ) -> tuple[bytes, list[tuple[str, str, int]]]:
+    """:func:`zcos_bytes` and :func:`taps` from one conversion."""
+    xml, taps_ = _content(diagram, t_end, h, ranges)
     buf = io.BytesIO()
     date = (2026, 1, 1, 0, 0, 0)             # fixed: the same bytes on every build
     with zipfile.ZipFile(buf, "w") as z:
@@ -1109,7 +1115,7 @@ def zcos_bytes(diagram, t_end: float, h: float, ranges: dict | None = None) -> b
             info = zipfile.ZipInfo(name, date)
             info.compress_type = how
             z.writestr(info, data)
-    return buf.getvalue()
+    return buf.getvalue(), taps_
 
 
 def write_zcos(diagram, path, t_end: float, h: float,
