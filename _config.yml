@@ -31,6 +31,13 @@ parse:
     - deflist
     - substitution
 
+# The project's public repository, where it has one: with `repository: url:` set, every
+# page shows the theme's repository button and "Get the code" links the repository
+# (book/_ext/ch6_downloads.py). Unset here: no address is made up, and "Get the code"
+# ships the source as an archive of the built tree.
+# repository:
+#   url: <the https address of the repository>
+
 html:
   use_issues_button: false
   use_repository_button: false

@@ -90,6 +90,10 @@ def _generate_pages(app: Sphinx, config: Any) -> None:
     except ch6_pages.GenerationError as exc:
         raise ExtensionError(f"ch6_book: {exc}") from exc
     root = Path(app.srcdir)
+    try:  # the theme's repository button only where _config.yml names the repository
+        ch6_downloads.configure_repository(config, root)
+    except ch6_downloads.DownloadError as exc:
+        raise ExtensionError(f"ch6_book: {exc}") from exc
     page = ch6_downloads.write_page(root / ch6_pages.GENERATED,
                                     ch6_pages.project_version(root))
     try:

@@ -7,18 +7,28 @@ At every HTML build the book's extension ``ch6_book`` writes, into the built sit
 * every notebook of the book in one zip, in the folders the book has (``problems/``,
   ``solvers.ipynb``), so the links between pages still work;
 * the pinned environment, ``requirements/constraints.txt``, as ``ch6-constraints.txt``;
+* the source of the whole project (package, notebooks, tests, tools, Makefile) in one zip,
+  ``ch6-source-VERSION.zip``: the files git tracks, as they are in the tree the book is
+  built from (without git, from an unpacked archive: every file but the ignored ones), so
+  ``make book`` and ``make test`` work in the unpacked folder;
 
 and, before Sphinx reads the sources, the page ``book/generated/get-the-code.md`` that
 links them and gives the two commands that set them up. The names carry the version of
 ``pyproject.toml``, so a reader can tell which book a download belongs to.
 
-``python book/_ext/ch6_downloads.py OUT`` writes the three files into ``OUT`` (the test
+Where ``_config.yml`` names the project's repository (``repository: url:``), the page
+links it and the theme shows its repository button (:func:`configure_repository`); where
+it names none, neither appears (no address is made up).
+
+``python book/_ext/ch6_downloads.py OUT`` writes the four files into ``OUT`` (the test
 of the downloads uses it).
 """
 
 from __future__ import annotations
 
+import os
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -40,11 +50,106 @@ class DownloadError(RuntimeError):
     """A download could not be made (the wheel did not build, a file is missing)."""
 
 
+#: What the source archive leaves out where there is no git to ask (the .gitignore's
+#: build output, caches and environments, and git's own folder).
+_NOT_SOURCE_DIRS = {".git", ".venv", "_build", "__pycache__", ".ipynb_checkpoints",
+                    ".pytest_cache", "build", "dist", ".jupyter_cache", ".ruff_cache"}
+_NOT_SOURCE_SUFFIXES = (".pyc", ".egg-info")
+_FIXED_DATE = (2026, 1, 1, 0, 0, 0)  # the same bytes at each build
+
+
 def names(version: str) -> dict[str, str]:
-    """The file names of the three downloads for a version."""
+    """The file names of the four downloads for a version."""
     return {"wheel": f"ch6-{version}-py3-none-any.whl",
             "notebooks": f"ch6-notebooks-{version}.zip",
-            "constraints": "ch6-constraints.txt"}
+            "constraints": "ch6-constraints.txt",
+            "source": f"ch6-source-{version}.zip"}
+
+
+def source_folder(version: str) -> str:
+    """The folder the source archive unpacks into."""
+    return f"ch6-{version}"
+
+
+def source_files(root: Path = ROOT) -> list[Path]:
+    """The project's source files, relative to ``root``: what git tracks (as they are in
+    the working tree, so the archive is the tree the book is built from), or, where
+    ``root`` is not a git checkout (an unpacked source archive), every file except the
+    build output, caches and environments that ``.gitignore`` names."""
+    root = Path(root)
+    files: list[Path] | None = None
+    if (root / ".git").exists() and shutil.which("git"):
+        run = subprocess.run(["git", "-C", str(root), "ls-files", "-z", "--cached"],
+                             capture_output=True, text=True)
+        if run.returncode == 0:
+            files = [Path(f) for f in run.stdout.split("\0") if f]
+    if files is None:
+        files = []
+        for dirpath, dirnames, filenames in os.walk(root):
+            dirnames[:] = sorted(d for d in dirnames if d not in _NOT_SOURCE_DIRS
+                                 and not d.endswith(_NOT_SOURCE_SUFFIXES))
+            rel = Path(dirpath).relative_to(root)
+            if rel.as_posix() == "book/generated":  # written at each book build
+                dirnames[:] = []
+                continue
+            files += [rel / f for f in filenames if not f.endswith(_NOT_SOURCE_SUFFIXES)]
+    # a tracked file deleted in the tree is not part of the tree; links are not followed
+    files = [f for f in files if (root / f).is_file() and not (root / f).is_symlink()]
+    if not any(f.as_posix() == "pyproject.toml" for f in files):
+        raise DownloadError(f"{root} has no pyproject.toml among its source files: "
+                            "not the ch6 project")
+    return sorted(files, key=lambda f: f.as_posix())
+
+
+def write_source_archive(path: Path, version: str, root: Path = ROOT) -> Path:
+    """The project's source (:func:`source_files`) as a zip, under ``ch6-VERSION/``,
+    with each file's executable bit (``.ci/run``) and a fixed date."""
+    folder = source_folder(version)
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        for rel in source_files(root):
+            info = zipfile.ZipInfo(f"{folder}/{rel.as_posix()}", date_time=_FIXED_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            mode = (Path(root) / rel).stat().st_mode
+            info.external_attr = (0o100755 if mode & stat.S_IXUSR else 0o100644) << 16
+            z.writestr(info, (Path(root) / rel).read_bytes())
+    return Path(path)
+
+
+def repository_url(root: Path = ROOT) -> str | None:
+    """The project's repository as ``_config.yml`` names it (``repository: url:``), or
+    None where it names none. Read from the file itself: jupyter-book fills in its own
+    repository as a default, which is not this project's."""
+    import yaml
+
+    path = Path(root) / "_config.yml"
+    if not path.exists():
+        return None
+    config = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    url = (config.get("repository") or {}).get("url")
+    if url is None or not str(url).strip():
+        return None
+    url = str(url).strip()
+    if not url.startswith(("https://", "http://")):
+        raise DownloadError(f"_config.yml: repository: url: {url!r} is not a web address "
+                            "(https://...); set the project's repository or leave it unset")
+    return url
+
+
+def configure_repository(config: object, root: Path = ROOT) -> str | None:
+    """Show the theme's repository button where ``_config.yml`` names a repository, and
+    no repository at all where it names none (Sphinx ``config``, at config-inited)."""
+    url = repository_url(root)
+    options = dict(getattr(config, "html_theme_options", None) or {})
+    if url:
+        options["repository_url"] = url
+        options["use_repository_button"] = True
+    else:
+        options.pop("repository_url", None)
+        options["use_repository_button"] = False
+        options["use_edit_page_button"] = False
+        options["use_issues_button"] = False
+    config.html_theme_options = options
+    return url
 
 
 def notebook_files(root: Path = ROOT) -> list[Path]:
@@ -55,7 +160,7 @@ def notebook_files(root: Path = ROOT) -> list[Path]:
 
 
 def build(out: Path, version: str, root: Path = ROOT) -> dict[str, Path]:
-    """Write the wheel, the notebooks' zip and the constraints into ``out``."""
+    """Write the wheel, the notebooks' zip, the constraints and the source into ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files = {k: out / v for k, v in names(version).items()}
@@ -83,6 +188,7 @@ def build(out: Path, version: str, root: Path = ROOT) -> dict[str, Path]:
             info.compress_type = zipfile.ZIP_DEFLATED
             z.writestr(info, nb.read_bytes())
     shutil.copyfile(Path(root) / "requirements" / "constraints.txt", files["constraints"])
+    write_source_archive(files["source"], version, root)
     return files
 
 
@@ -90,12 +196,18 @@ def pdf_tools_missing() -> list[str]:
     return [t for t in TEX_TOOLS if shutil.which(t) is None]
 
 
-def page(version: str, with_pdf: bool | None = None) -> str:
+def page(version: str, with_pdf: bool | None = None,
+         repository: str | None | bool = True) -> str:
     """The "Get the code" page (MyST Markdown), for ``book/generated/``. It links the
-    PDF when ``make pdf`` can build it here (``with_pdf``: None asks the machine)."""
+    PDF when ``make pdf`` can build it here (``with_pdf``: None asks the machine), and
+    the project's repository where one is named (``repository``: an address, None for
+    none, True to read ``_config.yml``)."""
     n = names(version)
     if with_pdf is None:
         with_pdf = not pdf_tools_missing()
+    if repository is True:
+        repository = repository_url(ROOT)
+    src = source_folder(version)
     base = "../../" + DOWNLOADS.as_posix()
 
     def link(key: str) -> str:
@@ -109,7 +221,12 @@ def page(version: str, with_pdf: bool | None = None) -> str:
            f'download><code>{PDF_NAME}</code></a> (every page, figure and diagram).'
            if with_pdf else
            "This build of the book was made without TeX Live, so it has no PDF; "
-           "`make pdf` in a clone of the repository makes one.")
+           "`make pdf` in the unpacked source (below) makes one.")
+    clone = (f"The project's repository is <{repository}>; a clone of it "
+             f"(`git clone {repository}`) is the same tree with its history, and the same "
+             "two commands work there." if repository else
+             "This build of the book names no public repository of the project: the "
+             "archive above is its source.")
     return f"""<!-- Generated by book/_ext/ch6_downloads.py at book-build time; do not edit. -->
 
 (get-the-code)=
@@ -118,7 +235,8 @@ def page(version: str, with_pdf: bool | None = None) -> str:
 Every page of this book is a Jupyter notebook that you can run and change on your own
 machine. A notebook needs the book's small package `ch6` (the Simulink blocks, the
 fixed-step solvers, the claims tables); these three files, made with this build of the
-book (version {version}), are all you need besides Python 3.11 or newer:
+book (version {version}), are all you need besides Python 3.11 or newer (the whole
+project's source is {link("source")}, {{ref}}`below <get-the-source>`):
 
 | file | what it is |
 |---|---|
@@ -142,7 +260,22 @@ shows. To re-run a notebook and compare every output with the one stored in it, 
 book's own tests do, `pip install -c {n["constraints"]} nbval` and
 `python -m pytest --nbval {folder}/{EXAMPLE}`.
 
-If you clone the book's repository instead, `make lab` does all of this for you.
+(get-the-source)=
+## The whole project
+
+{link("source")} is the source of this build of the book (version {version}): the
+package, every notebook, the tests, the tools and the `Makefile` that builds and checks
+the book. Unpack it, and in its folder (you need Python 3.11 or newer with `venv`, and
+`make`) the two commands of its `README.md` set everything up:
+
+```bash
+python -m zipfile -e {n["source"]} . && cd {src}
+make book    # makes the pinned environment in .venv, builds the HTML book into _build/html
+make test    # lint, unit tests, every notebook re-run and compared, the book, its checks
+```
+
+`make lab` opens the notebooks in JupyterLab in that environment.
+{clone}
 
 ## The book as a PDF
 
@@ -151,10 +284,13 @@ If you clone the book's repository instead, `make lab` does all of this for you.
 
 
 def write_page(generated: Path, version: str) -> Path | None:
-    """Write the page into ``generated``; returns it if it changed, else None."""
+    """Write the page into ``generated`` (``ROOT/book/generated``, whose ``_config.yml``
+    names the repository or not); returns it if it changed, else None."""
     import ch6_pages
 
-    return ch6_pages.write_if_changed(Path(generated) / PAGE, page(version))
+    root = Path(generated).resolve().parents[1]
+    return ch6_pages.write_if_changed(Path(generated) / PAGE,
+                                      page(version, repository=repository_url(root)))
 
 
 def main(argv: list[str]) -> int:
