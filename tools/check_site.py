@@ -18,6 +18,9 @@ checked for:
 * links: every internal link points to a built file, and its ``#anchor`` exists there;
 * nothing cut off: no code block, output or table is wider than its box (scrollWidth >
   clientWidth), at a 1440 x 900 window (the theme's widest content: 89 columns of code);
+* equations that fit: no display equation (MathJax's output, in the text or in a cell's
+  output) is wider than its column, less its equation number, at a 1280-px window (the
+  column a reader of a laptop screen has: 672 px); see :func:`equations_too_wide`;
 * contrast, in the light and in the dark theme: every visible piece of text of the page's
   content (math included) has a contrast ratio of at least 4.5:1 with the background it
   is drawn on (3:1 for large text), WCAG 2 AA, computed from the page's computed styles
@@ -330,6 +333,7 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
                 p["code cut off"] += [f"{c['chars']} chars, box {c['width']} px < "
                                       f"{c['content']} px: {c['line']}" for c in info["cut"]]
                 p["table cut off"] += info["wideTables"]
+                p["display equation wider than its column"] += equations_too_wide(page)
                 for mode in MODES:
                     page.evaluate(SET_THEME, mode)
                     contrast = page.evaluate(CONTRAST_PROBE)
@@ -395,6 +399,62 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
         return 1
     print(f"check_site: all {counts['pages']} pages pass")
     return 0
+
+
+#: The window at which display equations must fit their column (a laptop screen: the
+#: content column is 672 px there, against 720 px at the 1440-px window of the other checks).
+EQUATION_WINDOW = {"width": 1280, "height": 900}
+
+# Every display equation MathJax typeset, measured against the column it sits in: the
+# typeset width (mjx-math's box, whatever the container clips or scrolls) against the
+# column's content width less the equation number beside it.
+EQUATION_PROBE = r"""
+() => {
+  const visible = (e) => !!(e.offsetWidth || e.offsetHeight || e.getClientRects().length);
+  const items = (window.MathJax && MathJax.startup && MathJax.startup.document)
+    ? MathJax.startup.document.getMathItemsWithin(document.body) : [];
+  const tex = new Map(items.map(i => [i.typesetRoot, i.math]));
+  const out = [];
+  for (const c of document.querySelectorAll('mjx-container[display="true"]')) {
+    if (!visible(c) || c.closest('[hidden], .visually-hidden')) continue;
+    const math = c.querySelector(':scope > mjx-math') || c.querySelector('mjx-math') || c;
+    const width = math.getBoundingClientRect().width;
+    const box = c.closest('div.math, .cell_output .output, div.output, .output_area')
+      || c.parentElement;
+    const s = getComputedStyle(box);
+    let room = box.clientWidth - parseFloat(s.paddingLeft) - parseFloat(s.paddingRight);
+    const eqno = box.querySelector(':scope > .eqno');
+    let label = '';
+    if (eqno && visible(eqno)) {
+      room -= eqno.getBoundingClientRect().width;
+      label = eqno.textContent.replace('#', '').trim() + ' ';
+    }
+    if (width > room + 1) {
+      const source = (tex.get(c) || c.textContent || '').replace(/\s+/g, ' ').trim();
+      out.push({label, width: Math.round(width), room: Math.round(room),
+                tex: source.slice(0, 70)});
+    }
+  }
+  return out;
+}
+"""
+
+
+def equations_too_wide(page: object, window: dict[str, int] = EQUATION_WINDOW) -> list[str]:
+    """The display equations of the open ``page`` (a Playwright page, MathJax done) that
+    are wider than their column at ``window``, each as "(6.13.1) 760 px > 640 px: TeX";
+    the page's window is put back as it was."""
+    before = page.viewport_size
+    page.set_viewport_size(window)
+    try:
+        page.evaluate("() => new Promise(r => requestAnimationFrame(() => "
+                      "requestAnimationFrame(r)))")
+        found = page.evaluate(EQUATION_PROBE)
+    finally:
+        if before:
+            page.set_viewport_size(before)
+    return [f"{e['label']}{e['width']} px > {e['room']} px (by {e['width'] - e['room']} px) "
+            f"at a {window['width']}-px window: {e['tex']}" for e in found]
 
 
 def main(argv: list[str]) -> int:
