@@ -220,3 +220,40 @@ def test_subs_refuses_a_state_an_input_or_the_time():
         model.subs({model.states[0]: 0.0})
     with pytest.raises(ValueError, match="is the time"):
         model.subs({t: 0.0})
+
+
+def test_fit_latex_splits_a_long_sum_at_its_terms_and_keeps_a_short_one_whole():
+    from ch6.symbolic import _columns, fit_latex
+
+    x = sp.Function("x")(t)
+    short = sp.Eq(x, 3 * sp.sin(2 * t))
+    assert fit_latex(short) == r"\begin{aligned}" + sp.latex(x) + " &= " \
+        + sp.latex(3 * sp.sin(2 * t)) + r"\end{aligned}"
+    terms = [sp.Rational(k + 1, 7 * k + 3) * sp.sin((k + 2) * t) * sp.exp(-k * t)
+             for k in range(8)]
+    long_rhs = sp.Add(*terms) - 5 * sp.cos(t)
+    eq = sp.Eq(x, long_rhs)
+    assert _columns(eq) > 60
+    tex = fit_latex(eq, columns=60)
+    lines = tex.removeprefix(r"\begin{aligned}").removesuffix(r"\end{aligned}").split(r" \\ ")
+    assert len(lines) >= 3 and lines[0].startswith(sp.latex(x) + " &= ")
+    assert all(line.startswith((r"&\quad + ", r"&\quad - ")) for line in lines[1:])
+    # the same sum: every term on some line, each once, with its sign
+    body = " ".join(line.split("&", 1)[1].replace(r"=", "").replace(r"\quad", "")
+                    for line in lines)
+    assert body.count(r"\sin") == 8 and body.count(r"\cos") == 1
+    assert r"- 5 \cos" in body
+    # a long left side (a sum = 0) ends with "= 0"
+    zero = fit_latex(sp.Eq(long_rhs, 0), columns=40)
+    assert zero.endswith(r"= 0\end{aligned}") and zero.count(r"\\") >= 2
+    with pytest.raises(ValueError, match="at least one"):
+        fit_latex()
+    with pytest.raises(ValueError, match="columns"):
+        fit_latex(eq, columns=3)
+
+
+def test_display_fit_gives_a_math_object():
+    from ch6.symbolic import display_fit
+
+    shown = display_fit(sp.Eq(sp.Symbol("y"), t**2))
+    assert r"\begin{aligned}y &= t^{2}\end{aligned}" in shown._repr_latex_()

@@ -604,3 +604,105 @@ def recover_parameters(symbolic: Any, printed: Any, unknowns: Sequence[sp.Symbol
 
 
 __all__ += ["recover_parameters", "Recovery", "EntryCheck"]
+
+
+# ---------------------------------------------------------------------------------------
+# Long equations, shown over lines so that they fit the book's column.
+
+#: How wide a displayed equation may be, in columns of SymPy's 2-D pretty print (a
+#: fraction counts as its wider part): 60 columns are about 550 px of MathJax's output at
+#: the book's display size, the column of a 1280-px window less room for a margin.
+FIT_COLUMNS = 60
+
+
+def _columns(expr: Any) -> int:
+    """Width of ``expr`` as SymPy's 2-D pretty print lays it out (a fraction counts as
+    its wider part, a power as its base and exponent side by side): a stand-in for the
+    width MathJax typesets it at."""
+    text = sp.pretty(expr, use_unicode=True, wrap_line=False)
+    return max((len(line) for line in text.splitlines()), default=0)
+
+
+def _signed_terms(expr: Any) -> list[tuple[str, Any]]:
+    """The top-level terms of a sum in SymPy's printing order, each as (sign, magnitude)."""
+    from sympy.printing.latex import LatexPrinter
+
+    terms = (LatexPrinter()._as_ordered_terms(expr, order=None) if isinstance(expr, sp.Add)
+             else [expr])
+    return [("-", -t) if t.could_extract_minus_sign() else ("+", t) for t in terms]
+
+
+def _split_sum(expr: Any, columns: int) -> list[str]:
+    """``expr``'s LaTeX as lines of at most ``columns`` (a term wider than that alone on
+    its line), split between the top-level terms of a sum; every line after the first
+    begins with its sign."""
+    lines: list[str] = []
+    current: list[tuple[str, Any]] = []
+    for sign, term in _signed_terms(expr):
+        trial = current + [(sign, term)]
+        if current and _columns(sp.Add(*[t if s == "+" else -t for s, t in trial],
+                                       evaluate=False)) > columns:
+            lines.append(_terms_latex(current, first=not lines))
+            current = [(sign, term)]
+        else:
+            current = trial
+    if current:
+        lines.append(_terms_latex(current, first=not lines))
+    return lines
+
+
+def _terms_latex(terms: list[tuple[str, Any]], first: bool) -> str:
+    out = []
+    for i, (sign, term) in enumerate(terms):
+        body = sp.latex(term)
+        if isinstance(term, sp.Add):
+            body = rf"\left({body}\right)"
+        if i == 0 and first:
+            out.append(("- " if sign == "-" else "") + body)
+        else:
+            out.append(f"{sign} {body}")
+    return " ".join(out)
+
+
+def fit_latex(*equations: Any, columns: int = FIT_COLUMNS) -> str:
+    r"""LaTeX of the SymPy equations (``Eq``, or expressions), one per line of an
+    ``aligned`` environment at their "=", each side that is wider than ``columns``
+    (:data:`FIT_COLUMNS`) split over lines between the terms of its sum.
+
+    An equation that fits is printed as SymPy prints it; a long side continues on the
+    next lines, indented under the "=", each line beginning with its "+" or "−". A single
+    term wider than ``columns`` stays whole on its line (the book's browser check then
+    reports the equation as too wide: write it in another form)."""
+    if not equations:
+        raise ValueError("fit_latex needs at least one equation or expression")
+    if not isinstance(columns, int) or columns < 10:
+        raise ValueError(f"columns must be an int of at least 10, not {columns!r}")
+    rows: list[str] = []
+    for eq in equations:
+        if isinstance(eq, sp.Eq):
+            lhs, rhs = eq.lhs, eq.rhs
+        else:
+            lhs, rhs = None, sp.sympify(eq)
+        if lhs is not None and _columns(lhs) > columns:
+            # a long left side (a sum = 0): its lines first, "= rhs" at the end
+            left = _split_sum(lhs, columns)
+            rows += [rf"& {left[0]}"] + [rf"&\quad {line}" for line in left[1:-1]]
+            rows.append(rf"&\quad {left[-1]} = {sp.latex(rhs)}" if len(left) > 1
+                        else rf"& {left[0]} = {sp.latex(rhs)}")
+            continue
+        head = f"{sp.latex(lhs)} &= " if lhs is not None else "& "
+        right = _split_sum(rhs, columns - (_columns(lhs) + 3 if lhs is not None else 0))
+        rows.append(head + right[0])
+        rows += [rf"&\quad {line}" for line in right[1:]]
+    return r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}"
+
+
+def display_fit(*equations: Any, columns: int = FIT_COLUMNS) -> Any:
+    """The equations as one displayed block that fits the book's column
+    (:func:`fit_latex`), for ``display``: an ``IPython.display.Math`` object."""
+    from IPython.display import Math
+
+    return Math(fit_latex(*equations, columns=columns))
+
+
+__all__ += ["fit_latex", "display_fit", "FIT_COLUMNS"]
