@@ -96,3 +96,44 @@ def test_low_contrast_is_reported_in_each_mode(tmp_path: Path,
     assert "translucent card" in light               # composited: #222 on #808080
     assert "large grey heading" not in out           # 3:1 is enough at 30 px
     assert "Readable body text" not in out
+
+
+def _mathjax_dir() -> Path | None:
+    """The MathJax the book ships (sphinx-mathjax-offline's copy in the environment)."""
+    import sysconfig
+
+    found = sorted(Path(sysconfig.get_paths()["purelib"]).glob(
+        "sphinx-mathjax-offline/static/mathjax/tex-chtml.js"))
+    return found[0].parent if found else None
+
+
+EQUATIONS = """<!DOCTYPE html><html><head><meta charset="utf-8"><title>equations</title>
+<link rel="icon" href="data:,">
+<script>window.MathJax = {{options: {{processHtmlClass: "math"}}}}</script>
+<script defer src="mathjax/tex-chtml.js"></script>
+<style>main {{ width: 640px; }} div.math {{ overflow-x: auto; }}
+.eqno {{ float: right; }}</style></head><body><main>
+<div class="math" id="fits"><span class="eqno">(1.1)</span>\\[ x = a + b \\]</div>
+{wide}
+</main></body></html>"""
+
+WIDE = ("<div class=\"math\" id=\"wide\"><span class=\"eqno\">(1.2)</span>\\[ y = "
+        + " + ".join(f"\\frac{{a_{{{i}}}}}{{b_{{{i}}} + c}}" for i in range(40)) + " \\]</div>")
+
+
+@pytest.mark.skipif(_mathjax_dir() is None, reason="no sphinx-mathjax-offline MathJax here")
+def test_a_display_equation_wider_than_its_column_is_reported(
+        tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    import shutil
+
+    html = tmp_path / "html"
+    shutil.copytree(_mathjax_dir(), html / "mathjax")
+    (html / "fits.html").write_text(EQUATIONS.format(wide=""), encoding="utf-8")
+    (html / "wide.html").write_text(EQUATIONS.format(wide=WIDE), encoding="utf-8")
+    code = check_site.check(html, tmp_path / "shots", CHROMIUM)
+    out = capsys.readouterr().out
+    assert code == 1, out
+    assert "fits.html:" not in out, out  # the short equation fits its 640-px column
+    wide = out.split("wide.html:", 1)[1]
+    assert "display equation wider than its column: 1" in wide, out
+    assert "(1.2)" in wide and "at a 1280-px window" in wide and "\\frac{a_{0}}" in wide
