@@ -456,3 +456,104 @@ def test_the_second_reading_checks_can_fail(tmp_path):
     assert len(symbols) == 1 and "'G_2(s)'" in symbols[0], symbols
     repeated = repeated_claim_problems(broken)
     assert len(repeated) == 1 and "the same claim again" in repeated[0], repeated
+
+
+# ----------------------------------------------------------------------------------------
+# Diagram captions agree with their diagrams (issue 24): a block type or a block's name
+# that a caption gives must be in the diagram the figure shows.
+
+#: Simulink's library names of blocks that are another block type with a setting: a
+#: Product block with inputs "*/" is the library's Divide block. A block named so is
+#: shown, and must be called, by that name.
+LIBRARY_NAMES = {"Divide": "Product"}
+_WORD_AFTER = re.compile(r"\s+(\$[^$]+\$|[A-Za-z][A-Za-z0-9_*']*)")
+
+
+def _diagram_blocks(desc: dict) -> list[dict]:
+    """Every block of a stored diagram description, those of its subsystems too."""
+    blocks = list(desc.get("blocks", []))
+    for sub in (desc.get("subsystems") or {}).values():
+        blocks += _diagram_blocks(sub)
+    return blocks
+
+
+def _norm(tex: str) -> str:
+    return re.sub(r"\s+", "", tex or "")
+
+
+def caption_block_problems(path: Path) -> list[str]:
+    """What a diagram's caption says about its blocks that the stored diagram lacks:
+    a block type (a Simulink name such as "Math Function", or a plural "Integrators")
+    with no block of that type; a block type followed by a name ("Gain b", "Gain $b$")
+    that no block of that type has (its name, or the TeX of its shown name); a block
+    type where every block of it is shown under a library name ("Product" for a block
+    named Divide)."""
+    from ch6.diagram.blocktypes import BLOCK_TYPES
+
+    nb = json.loads(path.read_text(encoding="utf-8"))
+    problems = []
+    for cell in nb["cells"]:
+        caption = cell.get("metadata", {}).get("mystnb", {}).get("figure", {}).get("caption")
+        descs = [o["metadata"]["ch6.diagram"] for o in cell.get("outputs", [])
+                 if "ch6.diagram" in o.get("metadata", {})]
+        if not caption or not descs:
+            continue
+        blocks = _diagram_blocks(descs[0])
+        where = f"{path.name} {cell['id']}"
+        text = caption  # each match is blanked out, so "Transfer Fcn" is not also "Fcn"
+        for kind in sorted(set(BLOCK_TYPES) | set(LIBRARY_NAMES), key=len, reverse=True):
+            of_kind = [b for b in blocks if b["type"] == kind] if kind in BLOCK_TYPES else \
+                [b for b in blocks if b["name"] == kind and b["type"] == LIBRARY_NAMES[kind]]
+            for m in list(re.finditer(rf"(?<![\w$\\-]){re.escape(kind)}s?\b", text)):
+                text = text[:m.start()] + "\0" * len(m.group(0)) + text[m.end():]
+                if caption[:m.start()].count("$") % 2:
+                    continue  # inside math
+                if not of_kind:
+                    problems.append(f"{where}: the caption names a {kind} block, the "
+                                    f"diagram has none: ...{caption[m.start():m.end() + 30]}")
+                    continue
+                if kind in BLOCK_TYPES and all(b["name"] in LIBRARY_NAMES for b in of_kind):
+                    problems.append(f"{where}: the caption calls a block {kind}, the "
+                                    f"diagram shows it as {of_kind[0]['name']}")
+                after = _WORD_AFTER.match(caption, m.end())
+                if not after or m.group(0).endswith("s") and kind[-1] != "s":
+                    continue
+                word = after.group(1)
+                shown = {_norm(b.get("display_name")) for b in of_kind} - {""}
+                if word.startswith("$"):
+                    if shown and _norm(word) not in shown:
+                        problems.append(f"{where}: the caption's {kind} {word} is none of "
+                                        f"the diagram's {kind} blocks ({sorted(shown)})")
+                elif (len(word) == 1 or "_" in word or any(c.isdigit() for c in word)) \
+                        and word not in {b["name"] for b in of_kind}:
+                    problems.append(f"{where}: the caption's {kind} {word} is not the name "
+                                    f"of a {kind} block of the diagram "
+                                    f"({sorted(b['name'] for b in of_kind)})")
+    return problems
+
+
+@pytest.mark.parametrize("path", PROBLEMS, ids=_id)
+def test_diagram_captions_name_the_diagrams_blocks(path):
+    assert not caption_block_problems(path), "\n".join(caption_block_problems(path))
+
+
+def test_the_caption_check_can_fail(tmp_path):
+    path = ROOT / "book" / "problems" / "p6_27_hydraulic_damper_compressible.ipynb"
+    nb = json.loads(path.read_text(encoding="utf-8"))
+    assert not caption_block_problems(path)
+    figures = {c["id"]: c["metadata"]["mystnb"]["figure"] for c in nb["cells"]
+               if "caption" in c.get("metadata", {}).get("mystnb", {}).get("figure", {})}
+    for cid, old, new, says in [
+            ("cell-16", "a Divide block", "a Product block", "shows it as Divide"),
+            ("cell-15", "a Gain $2/\\rho$", "a Gain $2\\rho$", "none of the diagram's Gain"),
+            ("cell-15", "a Product and", "a Saturation and", "names a Saturation block"),
+            ("cell-17", "Gain $1/m$", "Gain m", "not the name of a Gain block")]:
+        broken = copy.deepcopy(nb)
+        cell = next(c for c in broken["cells"] if c["id"] == cid)
+        figure = cell["metadata"]["mystnb"]["figure"]
+        assert old in figures[cid]["caption"], (cid, old)
+        figure["caption"] = figure["caption"].replace(old, new)
+        copy_path = tmp_path / path.name
+        copy_path.write_text(json.dumps(broken), encoding="utf-8")
+        found = caption_block_problems(copy_path)
+        assert len(found) == 1 and says in found[0], (new, found)
