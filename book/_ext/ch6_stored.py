@@ -50,7 +50,9 @@ class StoredDiagram:
 
 
 def _hints(cells: list[dict]) -> dict[tuple, dict[str, tuple]]:
-    """(cell, function, receiver) -> {block name: (at, flip)} from ``x.add(...)``."""
+    """(cell, function, receiver) -> {block name: (at, flip)} from ``x.add(...)``: the
+    calls of each function body (and of the cell outside its functions) are one
+    group."""
     groups: dict[tuple, dict[str, tuple]] = {}
     for ci, cell in enumerate(cells):
         if cell.get("cell_type") != "code":
@@ -63,10 +65,10 @@ def _hints(cells: list[dict]) -> dict[tuple, dict[str, tuple]]:
                                        if not line.lstrip().startswith(("%", "!"))))
         except SyntaxError:
             continue
-        scopes = [(None, tree)] + [(n.name, n) for n in ast.walk(tree)
-                                   if isinstance(n, ast.FunctionDef)]
+        scopes = [(None, tree)] + [((getattr(n, "name", "lambda"), n.lineno), n)
+                                   for n in ast.walk(tree) if isinstance(n, _SCOPES)]
         for fname, scope in scopes:
-            for node in ast.walk(scope):
+            for node in _own_nodes(scope):
                 if not _is_add(node):
                     continue
                 kw = {k.arg: k.value for k in node.keywords}
@@ -78,6 +80,19 @@ def _hints(cells: list[dict]) -> dict[tuple, dict[str, tuple]]:
                 key = (ci, fname, ast.unparse(node.func.value))
                 groups.setdefault(key, {})[node.args[0].value] = (at, flip)
     return groups
+
+
+_SCOPES = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef)
+
+
+def _own_nodes(scope: ast.AST):
+    """The nodes of ``scope`` outside the functions (and classes) defined in it: a
+    function's ``add`` calls build its own diagram, not the one of the code around it
+    (6.27's ``chamber()`` builds a subsystem inside the cell that builds the model)."""
+    for node in ast.iter_child_nodes(scope):
+        if not isinstance(node, _SCOPES):
+            yield node
+            yield from _own_nodes(node)
 
 
 def _is_add(node: ast.AST) -> bool:
