@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 
 from ch6.diagram import Diagram
 from ch6.diagram import lint as L
@@ -35,3 +37,48 @@ def test_a_long_gain_value_is_drawn_as_K_with_the_value_under_the_block():
     assert [t.text for t in long_.captions] == ["long", "K = 1.426e10"]
     assert L.lint(lay).ok
     assert "gain=1.4262e+10" in str(d)                 # the listing keeps it in full
+
+
+def _rhs(d, x):
+    c = d.compile()
+    return c.rhs(0.3, c.x0 + x)
+
+
+def test_sum_inputs_are_swapped_with_their_signs_where_that_uncrosses_wires(
+        mass_spring_damper):
+    """The m-b-k loop as first written feeds k x to the Sum's lower middle port past
+    b x': the layout swaps inputs 2 and 3 (signs with them), the crossing goes, and
+    the equations stay the same."""
+    from dataclasses import replace
+
+    from ch6.diagram.geometry import crossing_points
+    from ch6.diagram.layout import _layout
+
+    d = mass_spring_damper()
+    s = d._blocks["sum"]
+    d._blocks["sum"] = replace(s, params={**s.params, "signs": "+-+"})  # signs differ
+    assert len(crossing_points(_layout(d))) == 1
+    compiled = d.compile()
+    x = np.array([0.3, -0.2])
+    want = compiled.rhs(0.3, compiled.x0 + x)
+    lay = d.layout()
+    assert len(crossing_points(lay)) == 0
+    ports = {w.src: w.dst_port for w in d._wires if w.dst == "sum"}
+    assert ports == {"k_in": 1, "k_m": 2, "b_m": 3}
+    assert d._blocks["sum"].params["signs"] == "++-"
+    assert np.allclose(_rhs(d, x), want, rtol=1e-14, atol=0)     # added in another order
+    assert d.svg() == d.svg() and d._blocks["sum"].params["signs"] == "++-"   # settled
+    assert compiled._blocks["sum"].params["signs"] == "+-+", "compiled before: its own"
+    assert (compiled.rhs(0.3, compiled.x0 + x) == want).all()
+
+
+def test_a_swap_that_only_lengthens_the_wires_is_not_made():
+    d = Diagram("no gain")
+    d.add("a", "Constant", value=1.0, at=(0, 0))
+    d.add("b", "Constant", value=2.0, at=(0, 1))
+    d.add("s", "Sum", signs="+-", at=(1, 0.5))
+    d.add("o", "Scope", at=(2, 0.5))
+    d.connect("a", "s:1").connect("b", "s:2").connect("s", "o")
+    d.layout()
+    assert [w.dst_port for w in d._wires[:2]] == [1, 2]
+    assert d._blocks["s"].params["signs"] == "+-"

@@ -142,3 +142,60 @@ def test_every_stored_diagram_passed_the_lint(meta):
     report = meta.get("lint")
     assert report is not None, "re-execute the notebook: its diagram has no lint report"
     assert report["ok"] and report["min_text_px"] >= L.MIN_TEXT_PX, report["problems"]
+
+
+def test_text_is_measured_at_the_books_672_px_column(good):
+    assert L.BOOK_PX == 672.0
+    lay = copy.deepcopy(good)
+    x0, y0, x1, y1 = lay.bounds
+    unit_px = (x1 - x0) and lay.width_in * 96 / (x1 - x0)
+    lay.bounds = (x0, y0, x0 + 2 * 672.0 / unit_px, y1)     # 1344 px: shown at half
+    px, width = L.min_text_px(lay)
+    assert round(width) == 1344 and abs(px - 9.0 * 96 / 72 / 2) < 1e-9
+
+
+def test_notes_and_grades(good):
+    report = L.lint(good)
+    assert report.grade == "A" and report.notes == []
+    assert report.summary()["grade"] == "A"
+    lay = copy.deepcopy(good)
+    d = lay.dots[0]
+    lay.dots.append((d[0] + 0.125, d[1]))                  # two dots 5 px apart
+    notes = L.lint(lay).notes
+    assert any(n.startswith("dots:") for n in notes) and L.lint(lay).grade == "B"
+    lay = copy.deepcopy(good)
+    lay.blocks["k"].shape = "box"
+    lay.labels[0].x += 30.0                                # a problem: grade C
+    assert L.lint(lay).grade == "C"
+
+
+def test_collinear_and_close_wires_are_noted():
+    d = Diagram("side by side")
+    d.add("a", "Constant", value=1.0, at=(0, 0))
+    d.add("b", "Constant", value=2.0, at=(0, 1))
+    d.add("s", "Scope", inputs=2, at=(1, 0.5))
+    d.connect("a", "s:1").connect("b", "s:2")
+    lay = d.layout()
+    assert L.lint(lay).notes == []
+    a = next(w for w in lay.wires if w.src == "a")
+    b = next(w for w in lay.wires if w.src == "b")
+    # b's last run moved onto a's line, a little after a's run ends: one wire to the eye
+    y = a.points[-1][1]
+    a.points = [a.points[0], (a.points[0][0] + 0.5, a.points[0][1]),
+                (a.points[0][0] + 0.5, y), (a.points[0][0] + 1.0, y)]
+    b.points = [(a.points[-1][0] + 0.2, y), (a.points[-1][0] + 1.0, y)]
+    assert any(n.startswith("collinear:") for n in L._notes(lay))
+    # and two verticals 0.05 units (2 px) apart
+    a.points = [(0.0, 0.0), (0.0, -2.0)]
+    b.points = [(0.05, 0.5), (0.05, -1.5)]
+    assert any(n.startswith("close:") for n in L._notes(lay))
+
+
+def test_a_crossing_by_a_branch_dot_is_noted(good):
+    lay = copy.deepcopy(good)
+    d = lay.dots[0]
+    lay.wires.append(type(lay.wires[0])("u", 1, "x", 1, [(d[0] - 1, d[1] + 0.1),
+                                                          (d[0] + 1, d[1] + 0.1)]))
+    lay.wires.append(type(lay.wires[0])("u", 2, "x", 1, [(d[0] + 0.1, d[1] - 1),
+                                                          (d[0] + 0.1, d[1] + 1)]))
+    assert any(n.startswith("crossing:") for n in L._notes(lay))

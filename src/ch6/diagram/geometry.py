@@ -115,6 +115,25 @@ class Layout:
         return (self.bounds[3] - self.bounds[1]) * INCH_PER_UNIT
 
 
+def crossing_points(lay: Layout, eps: float = 1e-6) -> list[tuple[float, float]]:
+    """Where wires of two signals cross, straight across (each point once)."""
+    segs = [(w.signal, a, b) for w in lay.wires for a, b in zip(w.points, w.points[1:])]
+    out = []
+    for i, (s, a, b) in enumerate(segs):
+        for r, c, d in segs[i + 1:]:
+            if s == r:
+                continue
+            ha, hc = abs(a[1] - b[1]) < eps, abs(c[1] - d[1]) < eps
+            if ha == hc:
+                continue
+            (h0, h1), (v0, v1) = ((a, b), (c, d)) if ha else ((c, d), (a, b))
+            x, y = v0[0], h0[1]
+            if (min(h0[0], h1[0]) + eps < x < max(h0[0], h1[0]) - eps
+                    and min(v0[1], v1[1]) + eps < y < max(v0[1], v1[1]) - eps):
+                out.append((x, y))
+    return list(dict.fromkeys(out))
+
+
 # -- text sizes ------------------------------------------------------------------------
 @lru_cache(maxsize=4096)
 def measure(text: str, size: float) -> tuple[float, float]:

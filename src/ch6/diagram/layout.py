@@ -4,7 +4,9 @@
 hints order the columns and rows; their spacing follows from what is in them: the
 widest block of a column, the text under a block, the channels for the wires between
 columns), then routes the wires (:mod:`ch6.diagram.route`) and places the signal
-labels (:mod:`ch6.diagram.labels`). The result, a :class:`Layout`, holds only numbers
+labels (:mod:`ch6.diagram.labels`); where swapping two inputs of a Sum (with their
+signs) leaves fewer crossing wires, it makes the swap in the diagram and lays it out
+again (:func:`reorder_sums`). The result, a :class:`Layout`, holds only numbers
 and strings (drawing units, y up), so that the renderer, the lint and an exporter read
 the same geometry (:mod:`ch6.diagram.geometry`, whose names are also importable from
 here).
@@ -12,19 +14,20 @@ here).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from itertools import combinations
 
 
 from .blocktypes import DiagramError, glyph
 from .geometry import (FONT_ICON, FONT_NAME, FONT_PORT, GRID, NAME_COLOR, PARAM_COLOR,
                        PORT_PITCH, R_SUM, BlockLayout, Layout, Port, Text, WireLayout,
-                       measure, snap, text, up)
+                       crossing_points, measure, snap, text, up)
 from .icons import decorate
 from .labels import place_labels
 from .route import route
 
 __all__ = ["layout", "SIZES", "Layout", "BlockLayout", "WireLayout", "Text", "Port",
-           "measure", "text", "snap", "GRID"]
+           "measure", "text", "snap", "GRID", "reorder_sums"]
 
 RECT_SUM = 0.75                # width of a rectangular Sum (inputs on one side)
 CHANNEL = 1.5                  # least space between the blocks of neighbouring columns
@@ -226,7 +229,81 @@ def _block(b, s: _Size, cx: float, cy: float, sides: list[str] | None) -> BlockL
 
 
 def layout(diagram) -> Layout:
-    """Place, route and label ``diagram`` (see the module docstring)."""
+    """Place, route and label ``diagram`` (see the module docstring), with the inputs
+    of its Sums in the order that crosses fewest wires (:func:`reorder_sums`)."""
+    lay = _layout(diagram)
+    return reorder_sums(diagram, lay)
+
+
+#: The block types whose inputs :func:`reorder_sums` may swap (a Mux's order is the
+#: order of its output vector, which the blocks after it read: not swapped).
+SWAPPABLE = ("Sum",)
+
+
+def reorder_sums(diagram, lay: Layout) -> Layout:
+    """Swap two inputs of a Sum, with their signs (the same sum: the equations do not
+    change), where that leaves fewer crossing wires without lengthening the wires by
+    more than ``CROSS_COST`` per crossing saved; the best swap first, repeated until
+    none helps.
+
+    A swap changes ``diagram`` itself (the wires' input ports and the Sum's
+    ``signs``), so that its listing, its description, its compiled right-hand side and
+    its Xcos export show the ports the picture shows; the Block and the wire list are
+    replaced, not changed in place (a diagram compiled before keeps its own). A second
+    layout finds nothing to swap: the result is the same on every run.
+    """
+    best = _cost(lay)
+    while best[0] > 0:
+        found = None
+        for b in [b for b in diagram._blocks.values() if b.type in SWAPPABLE]:
+            fed = {w.dst_port for w in diagram._wires if w.dst == b.name}
+            for i, j in combinations(sorted(fed), 2):
+                undo = _swap_inputs(diagram, b.name, i, j)
+                trial = _layout(diagram)
+                cost = _cost(trial)
+                if cost[0] < best[0] and cost[1] < best[1] - 1e-9 and (
+                        found is None or cost[1] < found[0][1] - 1e-9):
+                    found = (cost, trial, (b.name, i, j))
+                undo()
+        if found is None:
+            break
+        best, lay, (name, i, j) = found
+        _swap_inputs(diagram, name, i, j)
+    return lay
+
+
+#: What a crossing costs against the length of the wires (drawing units).
+CROSS_COST = 3.0
+
+
+def _cost(lay: Layout) -> tuple[int, float]:
+    """(crossings, crossings x CROSS_COST + the wires' length + a quarter per bend)."""
+    n = len(crossing_points(lay))
+    length = sum(abs(a[0] - b[0]) + abs(a[1] - b[1]) for w in lay.wires
+                 for a, b in zip(w.points, w.points[1:]))
+    bends = sum(len(w.points) - 2 for w in lay.wires)
+    return n, CROSS_COST * n + length + 0.25 * bends
+
+
+def _swap_inputs(diagram, name: str, i: int, j: int):
+    """Swap inputs ``i`` and ``j`` of Sum ``name`` (wires and signs); returns the undo."""
+    old_block, old_wires = diagram._blocks[name], diagram._wires
+    signs = old_block.params["signs"]
+    at = [k for k, c in enumerate(signs) if c != "|"]
+    chars = list(signs)
+    chars[at[i - 1]], chars[at[j - 1]] = chars[at[j - 1]], chars[at[i - 1]]
+    diagram._blocks[name] = replace(old_block,
+                                    params={**old_block.params, "signs": "".join(chars)})
+    port = {i: j, j: i}
+    diagram._wires = [replace(w, dst_port=port.get(w.dst_port, w.dst_port))
+                      if w.dst == name else w for w in old_wires]
+
+    def undo() -> None:
+        diagram._blocks[name], diagram._wires = old_block, old_wires
+    return undo
+
+
+def _layout(diagram) -> Layout:
     blocks = list(diagram._blocks.values())
     if not blocks:
         raise DiagramError("an empty diagram cannot be drawn: add blocks first")

@@ -11,10 +11,21 @@ Rules (each problem is one line naming the wires, blocks or labels and where):
 * ``ends``: each wire runs from its output port to its input port and ends in a
   straight stub long enough for its one arrowhead;
 * ``icon``: the text in a block's icon fits the icon (a Gain's value its triangle);
-* ``text``: at the book's content width (``BOOK_PX``) no text is smaller than
-  ``MIN_TEXT_PX``.
+* ``text``: at the book's content width (``BOOK_PX``, the column of a 1280-px window)
+  no text is smaller than ``MIN_TEXT_PX``.
 
-Crossings of wires are counted, not forbidden. ``display(diagram)`` stores the report
+Crossings of wires are counted, not forbidden. So are the *notes*, things that make a
+picture harder to read without making it wrong (sizes in px at ``BOOK_PX``):
+
+* ``dots``: two branch dots closer than ``NEAR_PX``;
+* ``crossing``: a crossing closer than ``NEAR_PX`` to a branch dot or an arrowhead;
+* ``collinear``: horizontal wires of two signals on one line with a gap under
+  ``GAP_PX`` between them (they read as one wire);
+* ``close``: wires of two signals side by side closer than ``CLOSE_PX`` (over more than
+  their spacing).
+
+The report's grade: A with no problem, crossing or note; B with crossings or notes
+only; C with a problem. ``display(diagram)`` stores the report
 in the diagram's output metadata and, the lint being strict (:data:`STRICT`, the
 default), raises :class:`DiagramError` for a diagram with problems, so that a notebook
 whose diagram reads badly fails. ``CH6_DIAGRAM_LINT=off`` in the environment turns that
@@ -28,11 +39,12 @@ import os
 from dataclasses import dataclass, field
 
 from .base import DiagramError
-from .geometry import ARROW_LEN, GRID, Layout
+from .geometry import ARROW_LEN, GRID, Layout, crossing_points
 
 STRICT = os.environ.get("CH6_DIAGRAM_LINT", "strict").strip().lower() != "off"
-BOOK_PX = 720.0
+BOOK_PX = 672.0                # the content column of the book at a 1280-px window
 MIN_TEXT_PX = 9.0
+NEAR_PX, GAP_PX, CLOSE_PX = 8.0, 12.0, 6.0
 NEAR = 0.3
 EPS = 1e-6
 
@@ -43,16 +55,25 @@ class LintReport:
     crossings: int = 0
     min_text_px: float = 0.0
     width_px: float = 0.0
+    notes: list[str] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
         return not self.problems
 
+    @property
+    def grade(self) -> str:
+        """A: clean; B: crossings or notes, no problem; C: a problem."""
+        if self.problems:
+            return "C"
+        return "B" if self.crossings or self.notes else "A"
+
     def summary(self) -> dict:
         """The report as JSON-ready data (stored in the diagram's output metadata)."""
-        return {"ok": self.ok, "crossings": self.crossings,
+        return {"ok": self.ok, "grade": self.grade, "crossings": self.crossings,
                 "min_text_px": round(self.min_text_px, 1),
-                "width_px": round(self.width_px), "problems": self.problems}
+                "width_px": round(self.width_px), "problems": self.problems,
+                "notes": self.notes}
 
 
 def _pt(p) -> str:
@@ -88,17 +109,6 @@ def _overlap(a, b, c, d) -> float:
     return hi - lo
 
 
-def _crosses(a, b, c, d) -> bool:
-    """Whether perpendicular segments cross at a point inside both."""
-    if _horizontal(a, b) == _horizontal(c, d):
-        return False
-    if not _horizontal(a, b):
-        a, b, c, d = c, d, a, b
-    x, y = c[0], a[1]
-    return (min(a[0], b[0]) + EPS < x < max(a[0], b[0]) - EPS
-            and min(c[1], d[1]) + EPS < y < max(c[1], d[1]) - EPS)
-
-
 def _hits_box(a, b, box, pad: float = 0.0) -> bool:
     x0, y0, x1, y1 = box[0] - pad, box[1] - pad, box[2] + pad, box[3] + pad
     return (min(a[0], b[0]) < x1 - EPS and max(a[0], b[0]) > x0 + EPS
@@ -123,16 +133,12 @@ def _wire(w) -> str:
 
 def _shared(lay: Layout, out: list[str]) -> int:
     segs = _segments(lay)
-    crossings = 0
     for i, (w, a, b) in enumerate(segs):
         for v, c, d in segs[i + 1:]:
-            if w.signal == v.signal:
-                continue
-            if _overlap(a, b, c, d) > EPS:
+            if w.signal != v.signal and _overlap(a, b, c, d) > EPS:
                 out.append(f"shared: {_wire(w)} and {_wire(v)} run along the same line "
                            f"{_pt(a)}-{_pt(b)}")
-            elif _crosses(a, b, c, d):
-                crossings += 1
+    crossings = len(crossing_points(lay))
     for w in lay.wires:
         for p in w.points[1:-1]:
             for v, c, d in segs:
@@ -278,6 +284,50 @@ def min_text_px(lay: Layout) -> tuple[float, float]:
     return min(sizes, default=99.0) * px_per_pt, width_px
 
 
+def _px_per_unit(lay: Layout) -> float:
+    width_px = lay.width_in * 96
+    return lay.width_in * 96 / max(lay.bounds[2] - lay.bounds[0], EPS) * min(
+        1.0, BOOK_PX / max(width_px, EPS))
+
+
+def _notes(lay: Layout) -> list[str]:
+    """The notes (see the module docstring)."""
+    unit = _px_per_unit(lay)
+    out = []
+    dots = lay.dots
+    for i, p in enumerate(dots):
+        for q in dots[i + 1:]:
+            if _dist(p, q) * unit < NEAR_PX:
+                out.append(f"dots: the branch dots at {_pt(p)} and {_pt(q)} are "
+                           f"{_dist(p, q) * unit:.0f} px apart")
+    tips = [w.points[-1] for w in lay.wires]
+    for x in crossing_points(lay):
+        near = [d for d in dots + tips if _dist(x, d) * unit < NEAR_PX]
+        if near:
+            out.append(f"crossing: wires cross at {_pt(x)}, {_dist(x, near[0]) * unit:.0f}"
+                       f" px from a branch dot or an arrowhead")
+    segs = _segments(lay)
+    for i, (w, a, b) in enumerate(segs):
+        for v, c, d in segs[i + 1:]:
+            if w.signal == v.signal or _horizontal(a, b) != _horizontal(c, d):
+                continue
+            k = 1 if _horizontal(a, b) else 0         # the coordinate across them
+            lo = max(min(a[1 - k], b[1 - k]), min(c[1 - k], d[1 - k]))
+            hi = min(max(a[1 - k], b[1 - k]), max(c[1 - k], d[1 - k]))
+            apart = abs(a[k] - c[k])
+            if apart < EPS and k == 1 and 0 < lo - hi < GAP_PX / unit:
+                out.append(f"collinear: {_wire(w)} and {_wire(v)} are on one line "
+                           f"{(lo - hi) * unit:.0f} px apart at {_pt(a)}")
+            elif EPS < apart < CLOSE_PX / unit and hi - lo > apart + EPS:
+                out.append(f"close: {_wire(w)} and {_wire(v)} run "
+                           f"{apart * unit:.0f} px apart at {_pt(a)}")
+    return list(dict.fromkeys(out))
+
+
+def _dist(p, q) -> float:
+    return abs(p[0] - q[0]) + abs(p[1] - q[1])
+
+
 def lint(lay: Layout) -> LintReport:
     """Check ``lay`` by the rules above."""
     out: list[str] = []
@@ -292,7 +342,7 @@ def lint(lay: Layout) -> LintReport:
         out.append(f"text: at {BOOK_PX:.0f} px the smallest text is {px:.1f} px (the "
                    f"picture is {width:.0f} px wide); split the model into subsystems "
                    f"or draw it taller")
-    return LintReport(list(dict.fromkeys(out)), crossings, px, width)
+    return LintReport(list(dict.fromkeys(out)), crossings, px, width, _notes(lay))
 
 
 def check_strict(report: LintReport, title: str) -> None:

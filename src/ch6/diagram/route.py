@@ -10,8 +10,8 @@ the search, on the grid of spacing ``GRID``,
   at a cost, so that it takes a detour of a few grid steps rather than cross;
 * pays for each bend, and a little for running right beside another signal;
 * for the second and later wires of one signal, starts anywhere on that signal's tree
-  (but not within two steps of an arrowhead), so a signal is one tree; its branch
-  points get a dot.
+  (but not within two steps of an arrowhead, nor one step from another branch point),
+  so a signal is one tree; its branch points get a dot.
 
 Wires are routed shortest first. If no path obeys the rules, the rules become costs
 (the lint then reports what is wrong).
@@ -202,6 +202,7 @@ def route(blocks: dict[str, BlockLayout], wires) -> tuple[list[WireLayout], list
     for i in order:
         src, dst, a, b, sig = ends[i]
         tree = g.tree[sig]
+        branch = bool(tree)
         if not tree:
             starts = {a: {"E": 0, "N": 1, "W": 2, "S": 3}[src.side]}
         else:
@@ -218,6 +219,12 @@ def route(blocks: dict[str, BlockLayout], wires) -> tuple[list[WireLayout], list
             tree.setdefault(q, p if p is not None else (tree.get(q)))
         for n in _near_end(path):
             g.no_branch.add(n)
+        if branch and len(path) > 1:
+            # a branch point: no other branch one step from it (two dots a grid step
+            # apart read as one smudge); the same point may branch again
+            p0 = path[0]
+            for dx, dy in DIRS:
+                g.no_branch.add((p0[0] + dx, p0[1] + dy))
         paths[i] = head + path
     out = []
     for i, w in enumerate(wires):
