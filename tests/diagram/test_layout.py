@@ -82,3 +82,28 @@ def test_a_swap_that_only_lengthens_the_wires_is_not_made():
     d.layout()
     assert [w.dst_port for w in d._wires[:2]] == [1, 2]
     assert d._blocks["s"].params["signs"] == "+-"
+
+
+def _crossed_mux(sink: str) -> Diagram:
+    d = Diagram("mux")
+    d.add("a", "Constant", value=1.0, at=(0, 0))
+    d.add("b", "Constant", value=2.0, at=(0, 1))
+    d.add("m", "Mux", inputs=2, at=(1, 0.5))
+    if sink == "Scope":
+        d.add("s", "Scope", inputs=1, at=(2, 0.5))
+    else:
+        d.add("s", "Demux", outputs=2, at=(2, 0.5))
+        d.add("o", "Scope", inputs=2, at=(3, 0.5))
+        d.connect("s:1", "o:1").connect("s:2", "o:2")
+    return d.connect("a", "m:2").connect("b", "m:1").connect("m", "s")
+
+
+def test_a_mux_into_a_scope_is_swapped_one_into_other_blocks_is_not():
+    from ch6.diagram.geometry import crossing_points
+
+    d = _crossed_mux("Scope")
+    assert len(crossing_points(d.layout())) == 0
+    assert {w.src: w.dst_port for w in d._wires if w.dst == "m"} == {"a": 1, "b": 2}
+    d = _crossed_mux("Demux")                  # the Demux reads the vector by position
+    d.layout()
+    assert {w.src: w.dst_port for w in d._wires if w.dst == "m"} == {"a": 2, "b": 1}

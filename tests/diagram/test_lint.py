@@ -110,8 +110,10 @@ def test_crossings_are_counted():
     d.add("m", "Mux", inputs=2, at=(1, 0.5))
     d.add("s", "Scope", inputs=1, at=(2, 0.5))
     d.connect("a", "m:2").connect("b", "m:1").connect("m", "s")
-    report = d.lint()
+    from ch6.diagram.layout import _layout           # as placed, before any swap
+    report = L.lint(_layout(d))
     assert report.crossings == 1 and report.ok, report.problems
+    assert report.grade == "B"
 
 
 def test_strict_lint_raises_on_display(monkeypatch, good):

@@ -5,11 +5,11 @@ hints order the columns and rows; their spacing follows from what is in them: th
 widest block of a column, the text under a block, the channels for the wires between
 columns), then routes the wires (:mod:`ch6.diagram.route`) and places the signal
 labels (:mod:`ch6.diagram.labels`); where swapping two inputs of a Sum (with their
-signs) leaves fewer crossing wires, it makes the swap in the diagram and lays it out
-again (:func:`reorder_sums`). The result, a :class:`Layout`, holds only numbers
-and strings (drawing units, y up), so that the renderer, the lint and an exporter read
-the same geometry (:mod:`ch6.diagram.geometry`, whose names are also importable from
-here).
+signs) or of a Mux into a Scope leaves fewer crossing wires, it makes the swap in the
+diagram and lays it out again (:func:`reorder_sums`). The result, a :class:`Layout`,
+holds only numbers and strings (drawing units, y up), so that the renderer, the lint
+and an exporter read the same geometry (:mod:`ch6.diagram.geometry`, whose names are
+also importable from here).
 """
 
 from __future__ import annotations
@@ -235,18 +235,23 @@ def layout(diagram) -> Layout:
     return reorder_sums(diagram, lay)
 
 
-#: The block types whose inputs :func:`reorder_sums` may swap (a Mux's order is the
-#: order of its output vector, which the blocks after it read: not swapped).
-SWAPPABLE = ("Sum",)
+def _swappable(diagram, b) -> bool:
+    """A Sum, or a Mux that feeds only Scopes: its order is the order of the traces,
+    no equation reads it (a Mux into any other block is not swapped: the blocks after
+    it read its vector by position)."""
+    if b.type == "Sum":
+        return True
+    return b.type == "Mux" and all(diagram._blocks[w.dst].type == "Scope"
+                                   for w in diagram._wires if w.src == b.name)
 
 
 def reorder_sums(diagram, lay: Layout) -> Layout:
     """Swap two inputs of a Sum, with their signs (the same sum: the equations do not
-    change), where that leaves fewer crossing wires without lengthening the wires by
-    more than ``CROSS_COST`` per crossing saved; the best swap first, repeated until
-    none helps.
+    change), or of a Mux that feeds only Scopes (:func:`_swappable`), where that leaves
+    fewer crossing wires without lengthening the wires by more than ``CROSS_COST`` per
+    crossing saved; the best swap first, repeated until none helps.
 
-    A swap changes ``diagram`` itself (the wires' input ports and the Sum's
+    A swap changes ``diagram`` itself (the wires' input ports and a Sum's
     ``signs``), so that its listing, its description, its compiled right-hand side and
     its Xcos export show the ports the picture shows; the Block and the wire list are
     replaced, not changed in place (a diagram compiled before keeps its own). A second
@@ -255,7 +260,7 @@ def reorder_sums(diagram, lay: Layout) -> Layout:
     best = _cost(lay)
     while best[0] > 0:
         found = None
-        for b in [b for b in diagram._blocks.values() if b.type in SWAPPABLE]:
+        for b in [b for b in diagram._blocks.values() if _swappable(diagram, b)]:
             fed = {w.dst_port for w in diagram._wires if w.dst == b.name}
             for i, j in combinations(sorted(fed), 2):
                 undo = _swap_inputs(diagram, b.name, i, j)
@@ -286,14 +291,16 @@ def _cost(lay: Layout) -> tuple[int, float]:
 
 
 def _swap_inputs(diagram, name: str, i: int, j: int):
-    """Swap inputs ``i`` and ``j`` of Sum ``name`` (wires and signs); returns the undo."""
+    """Swap inputs ``i`` and ``j`` of Sum or Mux ``name`` (wires, and a Sum's signs);
+    returns the undo."""
     old_block, old_wires = diagram._blocks[name], diagram._wires
-    signs = old_block.params["signs"]
-    at = [k for k, c in enumerate(signs) if c != "|"]
-    chars = list(signs)
-    chars[at[i - 1]], chars[at[j - 1]] = chars[at[j - 1]], chars[at[i - 1]]
-    diagram._blocks[name] = replace(old_block,
-                                    params={**old_block.params, "signs": "".join(chars)})
+    if old_block.type == "Sum":
+        signs = old_block.params["signs"]
+        at = [k for k, c in enumerate(signs) if c != "|"]
+        chars = list(signs)
+        chars[at[i - 1]], chars[at[j - 1]] = chars[at[j - 1]], chars[at[i - 1]]
+        diagram._blocks[name] = replace(
+            old_block, params={**old_block.params, "signs": "".join(chars)})
     port = {i: j, j: i}
     diagram._wires = [replace(w, dst_port=port.get(w.dst_port, w.dst_port))
                       if w.dst == name else w for w in old_wires]
