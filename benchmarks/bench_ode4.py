@@ -6,9 +6,10 @@ Run:  make bench     (or: .venv/bin/python benchmarks/bench_ode4.py [--repeats N
 
 For each right-hand side the two are run alternately, several times, in this one process,
 and the best time of each is compared (the best is the least disturbed by other load on
-the machine). The ratio is solve_ivp's time over the bare loop's: 1.00 would mean
-solve_ivp costs nothing extra. Both compute the same numbers (checked). This is a
-measurement, not a test: nothing here asserts a speed.
+the machine). The times are this process's CPU time (time.process_time), which a loaded
+machine disturbs less than the wall clock. The ratio is solve_ivp's time over the bare
+loop's: 1.00 would mean solve_ivp costs nothing extra. Both compute the same numbers
+(checked). This is a measurement, not a test: nothing here asserts a speed.
 """
 
 from __future__ import annotations
@@ -63,12 +64,28 @@ CASES = [
 ]
 
 
+def teval_bookkeeping(f, span, y0, dt, t_eval) -> None:
+    """ODE4's steps plus only what solve_ivp does per step for t_eval (searchsorted and a
+    slice of t_eval), with no dense output at all: the floor of the t_eval mode."""
+    solver = ODE4(f, span[0], np.asarray(y0, dtype=float), span[1], dt=dt)
+    ts, ys, i = [], [], 0
+    while solver.status == "running":
+        solver.step()
+        j = np.searchsorted(t_eval, solver.t, side="right")
+        step = t_eval[i:j]
+        if step.size > 0:
+            ts.append(step)
+            ys.append(solver.y[:, None])
+            i = j
+    np.hstack(ts), np.hstack(ys)
+
+
 def best_of(fn, repeats: int) -> float:
     best = float("inf")
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = time.process_time()
         fn()
-        best = min(best, time.perf_counter() - start)
+        best = min(best, time.process_time() - start)
     return best
 
 
@@ -97,6 +114,13 @@ def main() -> None:
                 times["ivp"] = min(times["ivp"], ivp)
             print(f"{name:38s} {t_ref.size - 1:7d} {times['bare']:9.3f}s {times['ivp']:9.3f}s "
                   f"{times['ivp'] / times['bare']:6.2f} {diff:9.1e}  {mode}")
+            if "t_eval" in kw:
+                floor = min(best_of(lambda: teval_bookkeeping(f, span, y0, dt, t_ref), 1)
+                            for _ in range(args.repeats))
+                print(f"{name:38s} {t_ref.size - 1:7d} {times['bare']:9.3f}s {floor:9.3f}s "
+                      f"{floor / times['bare']:6.2f} {'':9s}  floor of the t_eval mode")
+    print("floor: ODE4's steps with only solve_ivp's own per-step t_eval bookkeeping "
+          "(searchsorted, a slice),\nno dense output; what t_eval costs above it is ours.")
     print("max |dy|: largest difference between the two results. It is round-off for a smooth "
           "RHS; with the\n"
           "pulse it is the bare loop's error: its last stage sees the input from the wrong side "

@@ -323,10 +323,11 @@ class FixedStepSolver(OdeSolver):
 
     def dense_output(self) -> DenseOutput:
         """Interpolant over the last step (see the class table for its kind)."""
-        if self.t_old is None:
+        t_old = self.t_old
+        if t_old is None:
             raise RuntimeError("Dense output is available after a successful step was made.")
-        if self.n == 0 or self.t == self.t_old:
-            return ConstantDenseOutput(self.t_old, self.t, self.y)
+        if self.t == t_old or self.n == 0:
+            return ConstantDenseOutput(t_old, self.t, self.y)
         return self._dense_output_impl()
 
     def _dense_output_impl(self) -> DenseOutput:

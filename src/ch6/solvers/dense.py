@@ -22,40 +22,55 @@ class HermiteDenseOutput(DenseOutput):
     """Cubic Hermite interpolant over one step (values and slopes at both ends).
 
     Grid points (to within a few units of round-off) return the stored step values.
+
+    solve_ivp with ``t_eval`` creates one of these after every step that holds a point
+    of ``t_eval`` and calls it at once, usually at the one point that is the step's end.
+    So creating it only keeps references (no arithmetic), and a call at the step end
+    returns the step's value without interpolating.
     """
+
+    __slots__ = ("t_old", "t", "y_old", "y", "f_old", "f")
 
     def __init__(self, t_old: float, t: float, y_old: np.ndarray, y: np.ndarray,
                  f_old: np.ndarray, f: np.ndarray) -> None:
-        # Set the attributes directly (cheaper than DenseOutput.__init__: this object is
-        # created once per step when solve_ivp evaluates t_eval).
+        # Not DenseOutput.__init__: t_min and t_max are properties, computed if asked.
         self.t_old = t_old
         self.t = t
-        if t >= t_old:
-            self.t_min, self.t_max = t_old, t
-        else:
-            self.t_min, self.t_max = t, t_old
         self.y_old = y_old
         self.y = y
         self.f_old = f_old
         self.f = f
 
+    @property
+    def t_min(self) -> float:
+        return min(self.t_old, self.t)
+
+    @property
+    def t_max(self) -> float:
+        return max(self.t_old, self.t)
+
     def __call__(self, t: Any) -> np.ndarray:
-        # Fast path: solve_ivp asks for the step end itself (t_eval on the grid, to
-        # within round-off: np.linspace and np.arange grids differ from the solver's
-        # correctly rounded one by an ulp here and there).
-        if type(t) is np.ndarray and t.ndim == 1 and 0 < t.size <= 2:
-            tol_new = _GRID_ULPS * _EPS * abs(self.t)
-            tol_old = _GRID_ULPS * _EPS * abs(self.t_old)
-            cols = []
-            for tf in t.tolist():
-                if abs(tf - self.t) <= tol_new:
-                    cols.append(self.y)
-                elif abs(tf - self.t_old) <= tol_old:   # an ulp past the previous step end
-                    cols.append(self.y_old)
-                else:
-                    break
-            else:
-                return cols[0][:, None] if len(cols) == 1 else np.stack(cols, axis=1)
+        # Fast path: t_eval's one point in this step is the step end (to within round-off:
+        # np.linspace and np.arange grids differ from the solver's correctly rounded one
+        # by an ulp here and there). Anything else goes to _call_impl, which interpolates
+        # and also returns the stored values at points within round-off of either end.
+        # A point an ulp past the previous step end falls in this step: it is the start.
+        if t.__class__ is np.ndarray:
+            shape = t.shape
+            if shape == (1,):
+                tf = t.item()
+                if abs(tf - self.t) <= _GRID_ULPS * _EPS * abs(self.t):
+                    return self.y[:, None]
+                if abs(tf - self.t_old) <= _GRID_ULPS * _EPS * abs(self.t_old):
+                    return self.y_old[:, None]
+            elif shape == (2,):
+                ta, tb = t.tolist()
+                if (abs(tb - self.t) <= _GRID_ULPS * _EPS * abs(self.t)
+                        and abs(ta - self.t_old) <= _GRID_ULPS * _EPS * abs(self.t_old)):
+                    out = np.empty((self.y.size, 2))
+                    out[:, 0] = self.y_old
+                    out[:, 1] = self.y
+                    return out
         return super().__call__(t)
 
     def _interpolate(self, t: np.ndarray) -> np.ndarray:
