@@ -189,10 +189,13 @@ class ImplicitFixedStepSolver(FixedStepSolver):
         if Minv is not None and np.isfinite(Minv).all():
             # the condition number of M with its rows and columns equilibrated (largest
             # entry 1 in each), so that the units of the states do not matter
-            r = 1.0 / np.abs(M).max(axis=1)
-            c = 1.0 / np.abs(M * r[:, None]).max(axis=0)
-            cond = (np.abs(M * r[:, None] * c[None, :]).sum(axis=0).max()
-                    * np.abs(Minv / c[:, None] / r[None, :]).sum(axis=0).max())
+            # (|M| r is |M r| exactly, as r > 0: one abs and one product fewer per step)
+            A = np.abs(M)
+            r = 1.0 / A.max(axis=1)
+            Ar = A * r[:, None]
+            c = 1.0 / Ar.max(axis=0)
+            cond = ((Ar * c).sum(axis=0).max()
+                    * (np.abs(Minv) / c[:, None] / r).sum(axis=0).max())
             if cond <= _SINGULAR:
                 return Minv
         raise _StepFailure(
@@ -256,8 +259,10 @@ class ImplicitFixedStepSolver(FixedStepSolver):
             if size > _NEWTON_SLOW * previous:    # slow: a Jacobian at this iterate
                 Minv = self._inverse(h, self._jacobian(t_end, Y, fY, h))
                 step = Minv @ residual
-            previous = size
-            size = float(np.max(np.abs(step) / tol))
+                previous = size
+                size = float(np.max(np.abs(step) / tol))
+            else:                                 # (the same step: its size is known)
+                previous = size
             Y, fY, residual = self._damped(t_end, y_start, h, Y, step, size, Minv, tol)
         raise _StepFailure(
             f"Newton's method did not converge in {_NEWTON_MAX_ITER} iterations (the "
