@@ -46,9 +46,11 @@ def test_a_downloaded_notebook_runs_with_the_shipped_wheel(tmp_path: Path) -> No
     py = env_dir / "bin" / "python"
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     install = subprocess.run(
+        # --no-compile: no byte-compiling of every installed module (scipy, sympy,
+        # matplotlib...), the largest part of the install; Python compiles what it imports
         [str(py), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-         "-c", str(files["constraints"]), str(files["wheel"]), "nbval", "pytest",
-         "ipykernel"], capture_output=True, text=True, env=env, timeout=600)
+         "--no-compile", "-c", str(files["constraints"]), str(files["wheel"]), "nbval",
+         "pytest", "ipykernel"], capture_output=True, text=True, env=env, timeout=600)
     assert install.returncode == 0, install.stderr[-3000:]
     here = subprocess.run([str(py), "-c", "import ch6, pathlib; print(ch6.__file__)"],
                           capture_output=True, text=True, env=env, cwd=tmp_path)
