@@ -39,7 +39,7 @@ def test_rendering_is_fixed_precision_and_machine_readable(tmp_path):
     text = str(c)
     assert "400.0000 J" in text and "pass" in text
     data, meta = c._repr_mimebundle_()
-    assert set(data) == {"text/plain", "text/html"} and set(meta) == {METADATA_KEY}
+    assert set(data) == {"text/plain", "text/html", "text/latex"} and set(meta) == {METADATA_KEY}
     assert "<table" in data["text/html"]
     nb = {"cells": [{"cell_type": "code", "outputs": [{"output_type": "display_data", "data": data,
                                                         "metadata": meta}]}]}

@@ -3,10 +3,10 @@
 A notebook states every numeric or qualitative claim of the solutions text with
 :meth:`Claims.number` or :meth:`Claims.fact`, shows the table, and calls
 :meth:`Claims.check`, which raises :class:`ClaimError` listing every claim that does not
-hold. The table is shown as HTML in the book and as fixed-precision text (which nbval
-compares), and it carries a machine-readable copy of itself in the output's metadata
-(key ``ch6.claims``), which a summary page collects from the stored notebooks with
-:func:`collect`.
+hold. The table is shown as HTML in the book, as LaTeX in its PDF and as fixed-precision
+text (which nbval compares), and it carries a machine-readable copy of itself in the
+output's metadata (key ``ch6.claims``), which a summary page collects from the stored
+notebooks with :func:`collect`.
 
 Every claim says what it rests on, its ``source``:
 
@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from ._text import text_table
-from .tables import html_cell
+from .tables import html_cell, latex_cell, latex_escape, latex_table
 
 __all__ = ["Claim", "Claims", "ClaimError", "collect", "METADATA_KEY", "SOURCES", "LEGEND"]
 
@@ -253,8 +253,18 @@ class Claims:
                 f'<tbody>{"".join(body)}</tbody></table>'
                 f'<p class="ch6-claims-legend">Source: {legend}.</p>')
 
+    def _repr_latex_(self) -> str:
+        """The table as LaTeX (the book's PDF): math typeset, the legend under it."""
+        rows = [[latex_cell(x) for x in r[:5]] + ["pass" if c.passed else r"\textbf{FAIL}"]
+                for r, c in zip(self._rows(), self._items)]
+        used = [s for s in SOURCES if any(c.source == s for c in self._items)]
+        legend = "; ".join(rf"\emph{{{s}}}: {latex_escape(LEGEND[s])}" for s in used)
+        return latex_table(["Claim", "Source", "Stated", "Computed", "Tolerance", "Result"],
+                           rows, "llllll", after=f"Source: {legend}.")
+
     def _repr_mimebundle_(self, include: Any = None, exclude: Any = None) -> tuple[dict, dict]:
-        data = {"text/plain": str(self), "text/html": self._repr_html_()}
+        data = {"text/plain": str(self), "text/html": self._repr_html_(),
+                "text/latex": self._repr_latex_()}
         return data, {METADATA_KEY: {"claims": self.records}}
 
     def check(self) -> None:

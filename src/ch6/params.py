@@ -120,7 +120,8 @@ class Parameters:
         return out
 
     def _repr_mimebundle_(self, include: Any = None, exclude: Any = None) -> tuple[dict, dict]:
-        data = {"text/plain": str(self), "text/html": self._repr_html_()}
+        data = {"text/plain": str(self), "text/html": self._repr_html_(),
+                "text/latex": _latex_table(self)}
         return data, {METADATA_KEY: {"problem": self.problem, "parameters": self.records()}}
 
     def _repr_html_(self) -> str:
@@ -133,3 +134,13 @@ class Parameters:
             for p in self)
         return (f'<table class="ch6-params mathjax_process"><thead><tr>{head}</tr></thead>'
                 f'<tbody>{body}</tbody></table>')
+
+
+def _latex_table(params: Parameters) -> str:
+    """The parameter table as LaTeX (the book's PDF): symbols as math, the rest as text."""
+    from .tables import latex_escape, latex_table
+
+    rows = [[f"${p.symbol}$", latex_escape(p.value_text()), latex_escape(p.unit),
+             p.provenance, latex_escape(p.note)] for p in params]
+    return latex_table(["Symbol", "Value", "Unit", "Provenance", "Source / reasoning"], rows,
+                       "lrlll")

@@ -1,11 +1,16 @@
-"""Result tables: an HTML table in the book, fixed-width text for nbval.
+"""Result tables: an HTML table in the book, a LaTeX table in its PDF, text for nbval.
 
 A notebook that shows several numbers side by side (a sweep, a comparison of runs)
 builds a :class:`Table` of already formatted strings and displays it. The book renders
-the HTML (a real table that wraps and never overflows the page); nbval compares the
-plain text, so every cell must be formatted at a fixed precision by the notebook.
+the HTML (a real table that wraps and never overflows the page), its PDF the LaTeX
+(``text/latex``: a ``xltabular`` as wide as the text, breaking across pages); nbval
+compares the plain text, so every cell must be formatted at a fixed precision by the
+notebook.
 
-Cells may hold inline math as ``$...$``; it is typeset in the book.
+Cells may hold inline math as ``$...$``; it is typeset in the book and in the PDF, and
+the text around it is escaped. :func:`latex_table` is shared with the parameter and
+claims tables; its output starts with :data:`LATEX_TABLE_MARK`, by which the book's
+extension (``book/_ext/ch6_book.py``) passes it to LaTeX as it is rather than as math.
 """
 
 from __future__ import annotations
@@ -16,7 +21,7 @@ from typing import Any, Sequence
 
 from ._text import text_table
 
-__all__ = ["Table", "html_cell"]
+__all__ = ["Table", "html_cell", "latex_cell", "latex_escape", "latex_table", "LATEX_TABLE_MARK"]
 
 _MATH = re.compile(r"\$([^$]+)\$")
 
@@ -28,6 +33,121 @@ def html_cell(text: str) -> str:
     for i, part in enumerate(parts):
         out.append(html.escape(part) if i % 2 == 0 else f"\\({html.escape(part)}\\)")
     return "".join(out)
+
+
+#: The first line of every LaTeX table of ch6 (a LaTeX comment): the book's extension
+#: finds the ``text/latex`` outputs that are tables, not math, by it.
+LATEX_TABLE_MARK = "% ch6-table"
+
+_LATEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
+                  "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
+                  "^": r"\textasciicircum{}", "[": "{[}", "]": "{]}"}
+_LATEX_SPECIAL_RE = re.compile("|".join(re.escape(c) for c in _LATEX_SPECIAL))
+
+
+def latex_escape(text: str) -> str:
+    """``text`` as LaTeX text: the characters special to LaTeX escaped."""
+    return _LATEX_SPECIAL_RE.sub(lambda m: _LATEX_SPECIAL[m.group(0)], str(text))
+
+
+def latex_cell(text: str) -> str:
+    """A cell as LaTeX: ``$...$`` kept as inline math, the text around it escaped."""
+    parts = _MATH.split(str(text))
+    return "".join(latex_escape(part) if i % 2 == 0 else f"${part}$"
+                   for i, part in enumerate(parts))
+
+
+#: Width budget of a table, in characters of its small type at the book's text width.
+#: A column whose cells are all at most ``_SHORT`` characters keeps its natural width.
+_LINE_CHARS = 96
+_SHORT = 14
+_CAP = 60
+
+
+def _visible_length(cell: str) -> int:
+    """A rough printed width of a LaTeX cell, in characters (a command prints one glyph)."""
+    text = re.sub(r"\\[a-zA-Z]+", "x", cell)
+    return len(re.sub(r"[{}$^_]", "", text))
+
+
+def _longest_word(head: str, rows: Sequence[Sequence[str]], j: int) -> int:
+    return max(_visible_length(word) for cell in [head, *(r[j] for r in rows)]
+               for word in cell.split() or [""])
+
+
+def _shares(lengths: list[int], words: list[int], room: int) -> list[float]:
+    """The ``\\hsize`` factors of the ``X`` columns (they sum to their number).
+
+    Widths go in proportion to each column's longest cell (capped), but no column is
+    narrower than its longest word, so a header or a number is never squeezed off.
+    """
+    if not lengths:
+        return []
+    room = max(room, sum(words) + len(words))
+    need = [1.2 * w + 2 for w in words]   # bold headers are wider than the average
+    width = [room * min(n, _CAP) / sum(min(m, _CAP) for m in lengths) for n in lengths]
+    for _ in range(len(width)):
+        short = [i for i, (w, m) in enumerate(zip(width, need)) if w < m]
+        if not short:
+            break
+        fixed = sum(need[i] for i in short)
+        free = [i for i in range(len(width)) if i not in short]
+        rest = sum(width[i] for i in free)
+        for i in short:
+            width[i] = need[i]
+        for i in free:
+            width[i] *= (room - fixed) / rest if rest else 0
+    return [len(width) * w / sum(width) for w in width]
+
+
+def latex_table(columns: Sequence[str], rows: Sequence[Sequence[str]], align: str, *,
+                after: str = "") -> str:
+    r"""A LaTeX table no wider than the text, from cells that are already LaTeX.
+
+    A table whose cells fit the line keeps its columns' natural widths (a ``longtable``).
+    Otherwise the columns whose cells are all short keep theirs (``l``/``r``) and the
+    others share what is left of ``\linewidth`` in proportion to their longest cell
+    (ragged ``X`` columns of an ``xltabular``), so long text wraps inside its cell. Both
+    break across pages and repeat the header. ``after`` is LaTeX set in small type under
+    the table (a legend). The book's LaTeX preamble loads ``xltabular`` (``_config.yml``).
+    """
+    if len(align) != len(columns) or set(align) - {"l", "r"}:
+        raise ValueError(f"align needs one of 'l'/'r' per column, got {align!r}")
+    for i, row in enumerate(rows):
+        if len(row) != len(columns):
+            raise ValueError(f"row {i} has {len(row)} cells for {len(columns)} columns")
+    lengths = [max(_visible_length(c) for c in [head, *(r[j] for r in rows)])
+               for j, head in enumerate(columns)]
+    budget = _LINE_CHARS - 2 * len(columns)
+    if sum(lengths) <= budget:
+        wide = [False] * len(columns)
+    else:
+        wide = [n > _SHORT for n in lengths]
+        if sum(n for n, w in zip(lengths, wide) if not w) > budget // 2:
+            wide = [True] * len(columns)
+    ragged = {"l": r"\raggedright", "r": r"\raggedleft"}
+    shares = iter(_shares([n for n, w in zip(lengths, wide) if w],
+                          [_longest_word(columns[j], rows, j) for j, w in enumerate(wide) if w],
+                          budget - sum(n for n, w in zip(lengths, wide) if not w)))
+    spec = []
+    for w, a in zip(wide, align):
+        if w:
+            spec.append(f">{{\\hsize={next(shares):.3f}\\hsize{ragged[a]}\\arraybackslash}}X")
+        else:
+            spec.append(a)
+    head = " & ".join(rf"\textbf{{{c}}}" for c in columns) + r" \\"
+    body = "\n".join(" & ".join(r) + r" \\" for r in rows)
+    env, width = ("xltabular", r"{\linewidth}") if any(wide) else ("longtable", "")
+    lines = [LATEX_TABLE_MARK,
+             r"\begingroup\small\setlength{\LTpre}{4pt}\setlength{\LTpost}{4pt}",
+             rf"\begin{{{env}}}{width}{{@{{}}{' '.join(spec)}@{{}}}}",
+             r"\hline", head, r"\hline", r"\endfirsthead",
+             r"\hline", head, r"\hline", r"\endhead",
+             r"\hline", r"\endfoot", body, rf"\end{{{env}}}"]
+    if after:
+        lines.append(rf"\par\noindent{{\footnotesize {after}\par}}")
+    lines.append(r"\endgroup")
+    return "\n".join(lines)
 
 
 class Table:
@@ -80,6 +200,14 @@ class Table:
 
     def __repr__(self) -> str:
         return str(self)
+
+    def _repr_mimebundle_(self, include: Any = None, exclude: Any = None) -> dict:
+        return {"text/plain": str(self), "text/html": self._repr_html_(),
+                "text/latex": self._repr_latex_()}
+
+    def _repr_latex_(self) -> str:
+        return latex_table([latex_cell(c) for c in self.columns],
+                           [[latex_cell(c) for c in row] for row in self.rows], self.align)
 
     def _repr_html_(self) -> str:
         style = {"l": "left", "r": "right"}
