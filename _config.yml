@@ -53,6 +53,10 @@ sphinx:
     # make pdf: Sphinx's XeLaTeX default indexes with xindy, which TeX Live's basic
     # packages lack; makeindex does the same job for this book's index.
     latex_use_xindy: false
+    # make pdf: figures stay where their cell is (H, not floating to the next page);
+    # book/_ext/ch6_latex.py adds its preamble (numbering, tables, no hyphenated code).
+    latex_elements:
+      figure_align: "H"
     html_static_path: ["book/_static"]
     html_css_files: ["ch6.css"]
     # The theme's light/dark mode on a first visit (without it the theme logs a console
@@ -65,6 +69,11 @@ sphinx:
     # list lacks (it would print their text listing); rsvgconverter makes them PDF.
     nb_mime_priority_overrides:
       - ["latex", "image/svg+xml", 15]
+      # The tables of ch6 (parameters, results, claims) carry text/html for the book and
+      # text/latex for its PDF (a real table; book/_ext/ch6_latex.py passes it to LaTeX):
+      # the PDF takes the LaTeX before the plain text, the HTML keeps its HTML.
+      - ["latex", "text/latex", 16]
+      - ["html", "text/html", 30]
     numfig: true
     math_numfig: true
     autodoc_member_order: bysource

@@ -1,6 +1,6 @@
 """The book's local Sphinx extension (enabled in ``_config.yml`` under ``local_extensions``).
 
-It does eight things:
+It does nine things:
 
 1. **Generated pages.** At the start of every build it writes the status page, the claims
    index and the Simulink and MATLAB index into ``book/generated/`` from the stored
@@ -28,6 +28,9 @@ It does eight things:
    model (``ch6.diagram.xcos``, read by ``ch6.diagram.stored``, the source the Scilab
    test reads too) into ``_downloads/xcos/`` of the HTML output, and each problem page's
    Block diagram section offers its models for download, below the heading.
+9. **The PDF.** For the LaTeX builder (module ``ch6_latex``): the book as parts and
+   chapters (each problem a chapter) numbered as the HTML numbers them, and the ``ch6``
+   tables' ``text/latex`` passed to LaTeX as tables.
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ from sphinx.util import logging
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import ch6_downloads  # noqa: E402
+import ch6_latex  # noqa: E402
 import ch6_topics  # noqa: E402
 import ch6_pages  # noqa: E402
 
@@ -225,5 +229,6 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("html-page-context", _link_diagrams)
     app.connect("builder-inited", _write_xcos)
     app.connect("html-page-context", _link_xcos)
+    ch6_latex.setup(app)
     _drop_thebe(app)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}
