@@ -42,6 +42,9 @@ def _latex(tmp_path: Path, graphics: int, log: str = "") -> Path:
     latex.mkdir(parents=True)
     (latex / "ch6-book.pdf").write_bytes(b"%PDF-1.5 fake")
     (latex / "ch6-book.log").write_text(log, encoding="utf-8")
+    (latex / "ch6-book.toc").write_text("".join(                  # every problem a chapter
+        f"\\contentsline {{chapter}}{{{t}}}{{3}}{{chapter.1}}%\n" for t in TITLES),
+        encoding="utf-8")
     (latex / "ch6-book.tex").write_text("\\sphinxincludegraphics{x}\n" * graphics
                                         + "\\begin{equation}\\end{equation}\n",
                                         encoding="utf-8")
@@ -80,7 +83,8 @@ def test_a_good_pdf_passes_and_is_copied_into_the_html_book(
     _fake_tools(monkeypatch, _contents_and_body(TITLES))
     assert check_pdf.check(latex, html) == 0
     out = capsys.readouterr().out
-    assert "12 pages, 2 problem titles in order, 4 graphics (4 figure outputs)" in out
+    assert ("12 pages, 2 problem titles in order, 2 problem chapters, 4 graphics (4 figure "
+            "outputs)") in out
     assert "1 overfull boxes (widest 12.5 pt)" in out
     assert (html / "_downloads" / "ch6" / "ch6-book.pdf").read_bytes() == b"%PDF-1.5 fake"
 
@@ -117,3 +121,113 @@ def test_main_parses_the_folders(monkeypatch: pytest.MonkeyPatch, tmp_path: Path
     monkeypatch.setattr(check_pdf, "check", lambda latex, html: seen.update(l=latex, h=html) or 0)
     assert check_pdf.main(["--latex", str(tmp_path / "l"), "--html", str(tmp_path / "h")]) == 0
     assert seen == {"l": tmp_path / "l", "h": tmp_path / "h"}
+
+
+# --- the book's structure, tables, references and hyphenation ---------------------------
+
+_TOC_GOOD = "".join(
+    f"\\contentsline {{chapter}}{{{t}}}{{{3 + i}}}{{chapter.{i + 1}}}%\n"
+    for i, t in enumerate(TITLES)) + "\\contentsline {section}{Notes}{5}{section*.9}%\n"
+_AUX_GOOD = (
+    "\\newlabel{book/problems/p6_01_disk:fig-a}{{6.1.1}{3}{}{figure.caption.1}{}}\n"
+    "\\newlabel{book/problems/p6_01_disk:fig-b}{{6.1.2}{3}{}{figure.caption.2}{}}\n"
+    "\\newlabel{equation:book/problems/p6_01_disk:eq-a}{{6.1.1}{3}{}{equation.6.1.1}{}}\n"
+    "\\newlabel{book/problems/p6_02_dry:fig-a}{{6.2.1}{4}{}{figure.caption.3}{}}\n"
+    "\\newlabel{book/problems/p6_02_dry:notes}{{6.2.1}{4}{Notes}{section*.9}{}}\n"
+    "\\newlabel{book/solvers:fig-a}{{1}{2}{}{figure.caption.0}{}}\n")
+
+
+def _verbatim_table(width: int) -> str:
+    """A text table (ch6._text.text_table) as Sphinx prints it as code, its first column
+    ``width`` wide."""
+    return ("\\begin{sphinxVerbatim}[commandchars=\\\\\\{\\}]\n"
+            + "claim".ljust(width) + "  source\n"
+            + "\\PYGZhy{}" * width + "  " + "\\PYGZhy{}" * 6 + "\n"
+            + "energy".ljust(width) + "  text\n\\end{sphinxVerbatim}\n")
+
+
+_VERBATIM_TABLE = _verbatim_table(90)
+
+
+def _good_build(book: Path, monkeypatch: pytest.MonkeyPatch, **replace: str) -> Path:
+    """A fake build that passes every check, with some of its files replaced."""
+    monkeypatch.setattr(check_pdf, "problem_titles", lambda: TITLES)
+    monkeypatch.setattr(check_pdf, "figure_outputs", lambda: 0)
+    latex = _latex(book, graphics=0, log=replace.get("log", ""))
+    files = {"toc": _TOC_GOOD, "aux": _AUX_GOOD}
+    files.update({k: v for k, v in replace.items() if k in files})
+    for ext, text in files.items():
+        (latex / f"ch6-book.{ext}").write_text(text, encoding="utf-8")
+    tex = latex / "ch6-book.tex"
+    tex.write_text(tex.read_text(encoding="utf-8") + replace.get("tex", "")
+                   + "\\sphinxcode{\\sphinxupquote{xlabel}}\n", encoding="utf-8")
+    _fake_tools(monkeypatch, _contents_and_body(TITLES) + replace.get("text", ""))
+    return latex
+
+
+def test_the_good_fake_build_passes(book: Path, monkeypatch: pytest.MonkeyPatch,
+                                    capsys: pytest.CaptureFixture) -> None:
+    assert check_pdf.check(_good_build(book, monkeypatch), None) == 0
+    out = capsys.readouterr().out
+    assert "2 problem chapters" in out and "0 printed as code" in out
+    assert "0 undefined references, 0 hyphenated identifiers" in out
+
+
+def test_a_table_printed_as_wrapped_code_fails(book: Path, monkeypatch: pytest.MonkeyPatch,
+                                               capsys: pytest.CaptureFixture) -> None:
+    latex = _good_build(book, monkeypatch, tex=_VERBATIM_TABLE)
+    assert check_pdf.check(latex, None) == 1
+    assert "1 table(s) printed as code (wrapped, not a table): claim source" in \
+        capsys.readouterr().out
+    # a narrow text table fits the line as code, and code that is no table is no table
+    assert check_pdf.verbatim_tables(_verbatim_table(78)) == []        # 86 columns: fits
+    assert check_pdf.verbatim_tables(_VERBATIM_TABLE.replace("\\PYGZhy{}", "x")) == []
+
+
+def test_a_problem_that_is_a_section_fails(book: Path, monkeypatch: pytest.MonkeyPatch,
+                                           capsys: pytest.CaptureFixture) -> None:
+    toc = _TOC_GOOD.replace("{chapter}{Problem 6.2", "{section}{Problem 6.2")
+    assert check_pdf.check(_good_build(book, monkeypatch, toc=toc), None) == 1
+    assert ("1 problem(s) not a chapter of the book: Problem 6.2: A disk with dry friction "
+            "(section)") in capsys.readouterr().out
+    assert check_pdf.problem_levels("", TITLES[:1]) == [f"{TITLES[0][:40]} (absent)"]
+
+
+def test_numbers_unlike_the_html_fail(book: Path, monkeypatch: pytest.MonkeyPatch,
+                                      capsys: pytest.CaptureFixture) -> None:
+    aux = _AUX_GOOD.replace("{{6.1.2}", "{{2.78}")   # the book-wide number of old
+    assert check_pdf.check(_good_build(book, monkeypatch, aux=aux), None) == 1
+    assert "1 number(s) differ from the HTML's 6.N.k: figure 2.78 of Problem 6.1" in \
+        capsys.readouterr().out
+    # out of order within a page, and another problem's prefix
+    assert check_pdf.misnumbered(_AUX_GOOD.replace("{{6.1.2}", "{{6.1.1}")) == [
+        "figure 6.1.1 of Problem 6.1"]
+    assert check_pdf.misnumbered(_AUX_GOOD.replace("{{6.2.1}{4}{}", "{{6.1.3}{4}{}")) == [
+        "figure 6.1.3 of Problem 6.2"]
+
+
+def test_an_undefined_reference_in_the_log_fails(book: Path, monkeypatch: pytest.MonkeyPatch,
+                                                 capsys: pytest.CaptureFixture) -> None:
+    log = ("LaTeX Warning: Hyper reference `exercise:ex-p616-off-grid' on page 224 undefine\n"
+           "d on input line 14686.\n\n"
+           "LaTeX Warning: Reference `book/problems/p6_16_washout_filter:fig-p616-dec\n"
+           "ay' on page 222 undefined on input line 14598.\n")
+    assert check_pdf.check(_good_build(book, monkeypatch, log=log), None) == 1
+    assert ("2 undefined reference(s) in the LaTeX log: exercise:ex-p616-off-grid; "
+            "book/problems/p6_16_washout_filter:fig-p616-decay") in capsys.readouterr().out
+    assert check_pdf.undefined_references("LaTeX Warning: There were undefined references.")
+
+
+def test_a_hyphenated_identifier_fails(book: Path, monkeypatch: pytest.MonkeyPatch,
+                                       capsys: pytest.CaptureFixture) -> None:
+    text = "\nMAT-\nLAB Python equivalent\nxla-\nbel ax.set_xlabel(...)\n"
+    assert check_pdf.check(_good_build(book, monkeypatch, text=text), None) == 1
+    assert "2 identifier(s) hyphenated: MAT-LAB; xla-bel" in capsys.readouterr().out
+    # an ordinary word, and a break at the text's own hyphen, are not identifiers
+    names = {"xlabel", "StateSpace", "MATLAB"}
+    assert check_pdf.hyphenated_identifiers("com-\nputed", names | {"computed"} - {"computed"}) \
+        == []
+    assert check_pdf.hyphenated_identifiers("the State-Space block; a State-\nSpace", names) == []
+    assert check_pdf.identifiers("\\sphinxcode{\\sphinxupquote{xlabel}} and figure "
+                                 "\\sphinxcode{\\sphinxupquote{figure}}") == {
+        "xlabel", "MATLAB", "Simulink"}

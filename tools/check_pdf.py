@@ -9,6 +9,16 @@ Usage: python tools/check_pdf.py [--latex _build/latex] [--html _build/html]
   ``MAX_OVERFULL_PT`` (the page margin is about 70 pt);
 * every figure and diagram is in it: the LaTeX source includes as many graphics as the
   notebooks have figure outputs;
+* tables print as tables: no table in its text form (columns under a rule of dashes)
+  is printed as code (a ``sphinxVerbatim`` block) too wide for the line, which wraps
+  its rows with continuation marks;
+* it is a book: every problem is a chapter (``\\chapter`` in the table of contents,
+  ``.toc``), never a section of another chapter, and every figure, table and equation
+  of a problem page is numbered as the HTML numbers it, "6.N.k" in order (``.aux``);
+* every reference resolves: the LaTeX log of the last run reports no undefined
+  reference;
+* no identifier is hyphenated: no name that the book prints as code, nor MATLAB or
+  Simulink, is broken over two lines with a hyphen ("xla-" / "bel");
 * it prints the page count, and copies the PDF into the HTML book (under
   ``_downloads/ch6/``), where the "Get the code" page links it.
 
@@ -51,6 +61,111 @@ def figure_outputs(root: Path = ROOT) -> int:
                 if any(m in out.get("data", {}) for m in FIGURE_MIMES):
                     n += 1
     return n
+
+
+#: A rule under the header of a ch6 text table (``ch6._text.text_table``): 2+ columns.
+_TEXT_TABLE_RULE = re.compile(r"^-{2,}(?: {2}-+)+\s*$", re.M)
+_VERBATIM = re.compile(r"\\begin\{sphinxVerbatim\}(.*?)\\end\{sphinxVerbatim\}", re.S)
+
+
+#: Characters of a code line that fit the text width (FreeMono, \\small): a longer line
+#: wraps, with a continuation mark, as measured in the book's PDF (86 fit, 87 wrap).
+VERBATIM_COLUMNS = 86
+
+
+def verbatim_tables(tex: str) -> list[str]:
+    """The tables printed as code and wrapped: the header line of each ``sphinxVerbatim``
+    block that holds a text table (a header over a rule of dashes) with a line longer
+    than :data:`VERBATIM_COLUMNS`."""
+    found = []
+    for m in _VERBATIM.finditer(tex):
+        body = re.sub(r"\\PYG[A-Za-z]+\{\}", lambda e: "-" if e.group(0) == "\\PYGZhy{}"
+                      else "x", m.group(1))
+        rule = _TEXT_TABLE_RULE.search(body)
+        if rule and max(len(line) for line in body.splitlines()) > VERBATIM_COLUMNS:
+            lines = body[:rule.start()].rstrip("\n").splitlines()
+            found.append(re.sub(r"\s+", " ", lines[-1] if lines else "").strip()[:60])
+    return found
+
+
+_CONTENTSLINE = re.compile(r"\\contentsline \{(part|chapter|section|subsection)\}\{(.*?)\}\{")
+_PROBLEM_NUMBER = re.compile(r"^Problem (\d+\.\d+)\b")
+
+
+def problem_levels(toc: str, titles: list[str]) -> list[str]:
+    """Problems that are not chapters of the book, from the LaTeX table of contents."""
+    levels: dict[str, str] = {}
+    for level, entry in _CONTENTSLINE.findall(toc):
+        m = _PROBLEM_NUMBER.match(re.sub(r"\\numberline\s*\{[^}]*\}", "", entry).strip())
+        if m:
+            levels.setdefault(m.group(1), level)
+    bad = []
+    for title in titles:
+        m = _PROBLEM_NUMBER.match(title)
+        level = levels.get(m.group(1)) if m else None
+        if level != "chapter":
+            bad.append(f"{title[:40]} ({'absent' if level is None else level})")
+    return bad
+
+
+_NEWLABEL = re.compile(r"\\newlabel\{(?:(?:equation|figure|table):)?"
+                       r"([^{}]*?)p(\d+)_(\d+)_[^:{}]*:[^{}]*\}"
+                       r"\{\{([^{}]*)\}\{[^{}]*\}\{[^{}]*\}\{(figure|table|equation)[.][^{}]*\}")
+
+
+def misnumbered(aux: str) -> list[str]:
+    """Figures, tables and equations of problem pages not numbered "6.N.k" in order
+    (as the HTML numbers them), from the LaTeX ``.aux`` file."""
+    bad, last = [], {}
+    for m in _NEWLABEL.finditer(aux):
+        chapter, problem, number, kind = m.group(2), m.group(3), m.group(4), m.group(5)
+        prefix = f"{int(chapter)}.{int(problem)}."
+        key = (prefix, kind)
+        k = number[len(prefix):]
+        if not number.startswith(prefix) or not k.isdigit() or int(k) <= last.get(key, 0):
+            bad.append(f"{kind} {number} of Problem {prefix[:-1]}")
+        else:
+            last[key] = int(k)
+    return bad
+
+
+_UNDEFINED = re.compile(r"LaTeX Warning: (?:Hyper )?[Rr]eference `(.+?)' on\s+page", re.S)
+
+
+def undefined_references(log: str) -> list[str]:
+    """The references the LaTeX log reports undefined (its lines wrap at 79 columns)."""
+    found = [re.sub(r"\s*\n\s*", "", m.group(1)) for m in _UNDEFINED.finditer(log)]
+    if not found and "There were undefined references" in log:
+        found = ["(unnamed)"]
+    return list(dict.fromkeys(found))
+
+
+_CODE = re.compile(r"\\sphinxupquote\{((?:[^{}]|\{[^{}]*\})*)\}")
+_NAMES = ("MATLAB", "Simulink")
+_BROKEN = re.compile(r"(?<![\w.-])([A-Za-z_][A-Za-z0-9_]*)-\n\s*([A-Za-z0-9_]+)")
+
+
+def identifiers(tex: str) -> set[str]:
+    """The names the book prints as code (4 characters or more) and never as a word of its
+    prose (so "figure" is not one, ``xlabel`` is), and MATLAB, Simulink."""
+    names = set()
+    for m in _CODE.finditer(tex):
+        code = re.sub(r"\\(?:sphinxhyphen|textunderscore)\{\}", "_", m.group(1))
+        names.update(re.findall(r"[A-Za-z_][A-Za-z0-9_]{3,}", code.replace("\\_", "_")))
+    prose = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]{3,}", _CODE.sub(" ", _VERBATIM.sub(" ", tex))))
+    return (names - prose) | set(_NAMES)
+
+
+def hyphenated_identifiers(text: str, names: set[str]) -> list[str]:
+    """Names broken at a line's end with a hyphen ("xla-" / "bel" of ``xlabel``), in the
+    text in reading order (``pdftotext -raw``, which keeps the hyphens). A break at a
+    hyphen of the text's own ("State-Space", written so elsewhere) is not one."""
+    found = []
+    for m in _BROKEN.finditer(text):
+        whole, written = m.group(1) + m.group(2), f"{m.group(1)}-{m.group(2)}"
+        if whole in names and written not in text:
+            found.append(written)
+    return list(dict.fromkeys(found))
 
 
 def _words(text: str) -> str:
@@ -101,12 +216,38 @@ def check(latex: Path, html: Path | None) -> int:
     if graphics < figures:
         failures.append(f"the PDF includes {graphics} graphics, the notebooks have "
                         f"{figures} figure outputs")
-    tables = tex.count("\\begin{longtable}") + tex.count("\\begin{tabulary}") + \
-        tex.count("\\begin{tabular}")
+    verbatim = verbatim_tables(tex)
+    if verbatim:
+        failures.append(f"{len(verbatim)} table(s) printed as code (wrapped, not a table): "
+                        + "; ".join(verbatim[:5]))
+    toc = _read(latex / PDF_NAME.replace(".pdf", ".toc"))
+    not_chapters = problem_levels(toc, titles)
+    if not_chapters:
+        failures.append(f"{len(not_chapters)} problem(s) not a chapter of the book: "
+                        + "; ".join(not_chapters[:5]))
+    wrong = misnumbered(_read(latex / PDF_NAME.replace(".pdf", ".aux")))
+    if wrong:
+        failures.append(f"{len(wrong)} number(s) differ from the HTML's 6.N.k: "
+                        + "; ".join(wrong[:5]))
+    undefined = undefined_references(log)
+    if undefined:
+        failures.append(f"{len(undefined)} undefined reference(s) in the LaTeX log: "
+                        + "; ".join(undefined[:5]))
+    reading = subprocess.run(["pdftotext", "-raw", str(pdf), "-"], capture_output=True, text=True,
+                             check=True).stdout
+    hyphenated = hyphenated_identifiers(reading, identifiers(tex))
+    if hyphenated:
+        failures.append(f"{len(hyphenated)} identifier(s) hyphenated: "
+                        + "; ".join(hyphenated[:8]))
+    tables = sum(tex.count(f"\\begin{{{env}}}")
+                 for env in ("longtable", "xltabular", "tabulary", "tabular"))
     equations = tex.count("\\begin{equation") + tex.count("\\begin{align")
     print(f"check_pdf: {pdf.name}: {pages} pages, {len(titles) - len(missing)} "
-          f"problem titles in order, {graphics} graphics ({figures} figure outputs), "
-          f"{tables} tables, {equations} display equations, {unresolved} '??', "
+          f"problem titles in order, {len(titles) - len(not_chapters)} problem chapters, "
+          f"{graphics} graphics ({figures} figure outputs), "
+          f"{tables} tables ({len(verbatim)} printed as code), {equations} display "
+          f"equations, {unresolved} '??', {len(undefined)} undefined references, "
+          f"{len(hyphenated)} hyphenated identifiers, "
           f"{len(over)} overfull boxes (widest {max([0.0] + [o[0] for o in over]):.1f} pt)")
     if failures:
         for f in failures:
@@ -118,6 +259,10 @@ def check(latex: Path, html: Path | None) -> int:
         shutil.copyfile(pdf, dest)
         print(f"check_pdf: copied into the HTML book as {dest.relative_to(html)}")
     return 0
+
+
+def _read(path: Path) -> str:
+    return path.read_text(encoding="utf-8", errors="replace") if path.is_file() else ""
 
 
 def main(argv: list[str]) -> int:
