@@ -487,7 +487,7 @@ def claims_page(problems: list[Problem]) -> str:
             "in its computed column.\n\n"
             f"**{n} claims in {len(problems)} problems, all hold: "
             f"{source_summary(every)}.**\n\n"
-            + _latex_columns(0.05, 0.26, 0.14, 0.11, 0.28, 0.10, 0.06)
+            + _latex_columns(0.075, 0.23, 0.13, 0.11, 0.27, 0.11, 0.075)
             + _table(["problem", "claim", "source", "stated", "computed", "tolerance",
                       "result"], rows)
             + "\n")
