@@ -8,8 +8,8 @@ compares the plain text, so every cell must be formatted at a fixed precision by
 notebook.
 
 Cells may hold inline math as ``$...$``; it is typeset in the book and in the PDF, and
-the text around it is escaped. :func:`latex_table` is shared with the parameter and
-claims tables; its output starts with :data:`LATEX_TABLE_MARK`, by which the book's
+the text around it is escaped. ``latex_table`` is shared with the parameter and
+claims tables; its output starts with ``LATEX_TABLE_MARK``, by which the book's
 extension (``book/_ext/ch6_book.py``) passes it to LaTeX as it is rather than as math.
 """
 
