@@ -1,6 +1,6 @@
 """The book's local Sphinx extension (enabled in ``_config.yml`` under ``local_extensions``).
 
-It does nine things:
+It does ten things:
 
 1. **Generated pages.** At the start of every build it writes the status page, the claims
    index and the Simulink and MATLAB index into ``book/generated/`` from the stored
@@ -35,6 +35,9 @@ It does nine things:
    in GNU Octave) is copied into ``_downloads/matlab/`` of the HTML output, and the
    page's Block diagram section links it, after the Xcos paragraph. A listing that
    differs from its file, or a file no page shows, stops the build.
+10. **The PDF.** For the LaTeX builder (module ``ch6_latex``): the book as parts and
+   chapters (each problem a chapter) numbered as the HTML numbers them, and the ``ch6``
+   tables' ``text/latex`` passed to LaTeX as tables.
 """
 
 from __future__ import annotations
@@ -55,6 +58,7 @@ from sphinx.util import logging
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import ch6_downloads  # noqa: E402
+import ch6_latex  # noqa: E402
 import ch6_topics  # noqa: E402
 import ch6_pages  # noqa: E402
 
@@ -436,5 +440,6 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("builder-inited", _write_matlab)
     # after _link_xcos, so the M-files follow the Xcos paragraph
     app.connect("html-page-context", _link_matlab, priority=600)
+    ch6_latex.setup(app)
     _drop_thebe(app)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}
