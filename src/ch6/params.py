@@ -18,16 +18,159 @@ import html
 import math
 import numbers
 from dataclasses import dataclass
-from typing import Any, Iterator
+from typing import Any, Iterator, Sequence
+
+import numpy as np
+
+import sympy as sp
 
 from ._text import text_table
+from .units import Unit, UnitError, dimension_of, parse
 
-__all__ = ["Parameter", "Parameters", "PROVENANCES"]
+__all__ = ["Parameter", "Parameters", "PROVENANCES", "Value", "evaluate"]
 
 PROVENANCES = ("stated", "derived", "assumed")
 
 #: The output-metadata key under which a displayed table stores its parameters.
 METADATA_KEY = "ch6.parameters"
+
+
+# Precedence of an expression's top operator, for parentheses in MATLAB/Scilab syntax.
+_ADD, _MUL, _NEG, _POW, _ATOM = range(5)
+
+
+def _number_expr(x: Any) -> tuple[str, int]:
+    v = float(x)
+    if v == round(v) and abs(v) < 1e15:
+        text = str(int(v))
+    else:
+        text = repr(v)
+    return text, (_NEG if text.startswith("-") else _ATOM)
+
+
+class Value(float):
+    """A parameter's value that remembers its expression in parameter names.
+
+    ``P.b`` is ``Value(0.5, "b")``; arithmetic with numbers and other Values gives a
+    Value whose :attr:`expr` is the MATLAB/Scilab expression of the result
+    (``(-P.b / P.J).expr == "-b/J"``), so a diagram block can show ``-b/J`` in its
+    dialog and a parameter study can change ``b``. It *is* the float: it prints,
+    formats, compares and hashes as the float, and numpy and sympy take it as one
+    (numpy functions return plain floats). :meth:`Parameters.unit_of` gives its unit.
+    """
+
+    def __new__(cls, value: Any, expr: str | None = None, prec: int | None = None):
+        obj = super().__new__(cls, value)
+        if expr is None:
+            expr, prec = _number_expr(value)
+        obj._expr = expr
+        obj._prec = _ATOM if prec is None else prec
+        return obj
+
+    @property
+    def expr(self) -> str:
+        """The MATLAB/Scilab expression of this value in parameter names."""
+        return self._expr
+
+    def __repr__(self) -> str:
+        return float.__repr__(self)
+
+    __str__ = __repr__
+
+    def __reduce__(self):
+        return (Value, (float(self), self._expr, self._prec))
+
+    def __copy__(self):
+        return self
+
+    def __deepcopy__(self, memo):
+        return self
+
+
+def _operand(x: Any) -> tuple[str, int] | None:
+    if isinstance(x, Value):
+        return x._expr, x._prec
+    if isinstance(x, numbers.Real) and not isinstance(x, bool) and not isinstance(
+            x, np.ndarray):
+        return _number_expr(x)
+    return None
+
+
+def _wrap(e: tuple[str, int], need: int) -> str:
+    return e[0] if e[1] >= need else f"({e[0]})"
+
+
+def _binary(op: str, a: tuple[str, int], b: tuple[str, int]) -> tuple[str, int]:
+    if b[1] == _NEG:                 # a - (-x), a*(-x): a sign after an operator
+        b = (f"({b[0]})", _ATOM)
+    if op == "+":
+        return f"{a[0]} + {_wrap(b, _ADD)}", _ADD
+    if op == "-":
+        return f"{a[0]} - {_wrap(b, _MUL)}", _ADD
+    if op == "*":
+        return f"{_wrap(a, _MUL)}*{_wrap(b, _POW)}", _MUL
+    if op == "/":
+        return f"{_wrap(a, _MUL)}/{_wrap(b, _POW)}", _MUL
+    return f"{_wrap(a, _ATOM)}^{_wrap(b, _ATOM)}", _POW
+
+
+def _arith(op: str, fop: str, swap: bool = False):
+    def method(self, other):
+        res = getattr(float, fop)(self, other)
+        o = _operand(other)
+        if res is NotImplemented or o is None or not isinstance(res, float):
+            return res
+        a, b = ((o, (self._expr, self._prec)) if swap else ((self._expr, self._prec), o))
+        expr, prec = _binary(op, a, b)
+        return Value(res, expr, prec)
+    method.__name__ = fop
+    return method
+
+
+for _op, _name in (("+", "add"), ("-", "sub"), ("*", "mul"), ("/", "truediv"),
+                   ("^", "pow")):
+    setattr(Value, f"__{_name}__", _arith(_op, f"__{_name}__"))
+    setattr(Value, f"__r{_name}__", _arith(_op, f"__r{_name}__", swap=True))
+
+
+def _neg(self):
+    e = (self._expr, self._prec)
+    if self._prec == _ADD:
+        return Value(-float(self), f"-({self._expr})", _NEG)
+    if self._prec == _NEG:          # -(-x): keep it readable
+        return Value(-float(self), f"-({self._expr})", _NEG)
+    return Value(-float(self), "-" + e[0], min(self._prec, _NEG))
+
+
+Value.__neg__ = _neg
+Value.__pos__ = lambda self: self
+
+
+def evaluate(expr: str, context: dict[str, Any]) -> float:
+    """The value of a MATLAB/Scilab expression of :attr:`Value.expr` in the parameter
+    values ``context`` (``evaluate("-b/J", {"b": 1, "J": 2})`` is -0.5); a name that is
+    not in the context is an error naming it."""
+    names = {n: sp.Symbol(n) for n in context}
+    try:
+        e = sp.sympify(expr.replace("^", "**"), locals=names)
+    except (sp.SympifyError, SyntaxError, TypeError) as exc:
+        raise ValueError(f"cannot read the expression {expr!r}: {exc}") from None
+    missing = sorted(str(s) for s in e.free_symbols if str(s) not in context)
+    if missing:
+        raise ValueError(f"expression {expr!r}: no value for {', '.join(missing)}")
+    return float(e.subs({names[n]: sp.Float(float(v), 17) for n, v in context.items()
+                         if n in names}))
+
+
+def _units_of(unit: Any) -> tuple[str, tuple[Unit, ...]]:
+    """The display text and the parsed units of a parameter's unit (a string, or a list
+    of strings, one per element of a vector)."""
+    if isinstance(unit, (list, tuple)):
+        if not unit:
+            raise UnitError("an empty list of units")
+        parsed = tuple(parse(x) for x in unit)
+        return ", ".join(unit), parsed
+    return unit, (parse(unit),)
 
 
 @dataclass(frozen=True)
@@ -40,6 +183,16 @@ class Parameter:
     unit: str
     provenance: str
     note: str = ""
+    units: tuple = ()
+
+    @property
+    def parsed(self) -> Unit:
+        """The parsed unit (:class:`ch6.units.Unit`); a vector of mixed units has one
+        per element (:attr:`units`), and asking for a single one is an error."""
+        if len(self.units) != 1:
+            raise UnitError(f"parameter {self.name!r} has one unit per element "
+                            f"({self.unit}); use .units")
+        return self.units[0]
 
     def value_text(self) -> str:
         v = self.value
@@ -67,18 +220,33 @@ class Parameters:
         self.problem = problem
         self._p: dict[str, Parameter] = {}
 
-    def add(self, name: str, value: Any, unit: str, provenance: str, *, symbol: str | None = None,
-            note: str = "") -> None:
-        """Add a parameter. ``provenance`` is "stated", "derived" or "assumed"."""
+    def add(self, name: str, value: Any, unit: str | Sequence[str], provenance: str, *,
+            symbol: str | None = None, note: str = "") -> None:
+        """Add a parameter. ``provenance`` is "stated", "derived" or "assumed".
+
+        ``unit`` is parsed by :func:`ch6.units.parse` ("N·s/m"; "1" or "–" for a
+        dimensionless value; an empty or unknown unit is an error); a vector of mixed
+        units gives a list, one unit per element (["A", "V"]).
+        """
         if provenance not in PROVENANCES:
             raise ValueError(f"provenance must be one of {PROVENANCES}, got {provenance!r}")
         if not name.isidentifier() or name.startswith("_"):
             raise ValueError(f"parameter name must be a public Python identifier, got {name!r}")
         if name in self._p:
             raise ValueError(f"parameter {name!r} is already defined")
-        self._p[name] = Parameter(name, symbol or name, value, unit, provenance, note)
+        try:
+            text, parsed = _units_of(unit)
+        except UnitError as exc:
+            raise UnitError(f"parameter {name!r} of problem {self.problem}: {exc}") from None
+        if len(parsed) > 1 and np.size(value) != len(parsed):
+            raise UnitError(f"parameter {name!r}: {len(parsed)} units for a value of "
+                            f"{np.size(value)} elements")
+        if isinstance(value, Value):
+            value = float(value)
+        self._p[name] = Parameter(name, symbol or name, value, text, provenance, note,
+                                  parsed)
 
-    def derive(self, name: str, value: Any, unit: str, *, symbol: str | None = None,
+    def derive(self, name: str, value: Any, unit: str | Sequence[str], *, symbol: str | None = None,
                note: str = "") -> None:
         """Add a value computed from others (provenance "derived")."""
         self.add(name, value, unit, "derived", symbol=symbol, note=note)
@@ -86,7 +254,10 @@ class Parameters:
     def __getattr__(self, name: str) -> Any:
         p = self.__dict__.get("_p", {})
         if name in p:
-            return p[name].value
+            v = p[name].value
+            if isinstance(v, (float, np.floating)) and not isinstance(v, bool):
+                return Value(v, name)
+            return v
         raise AttributeError(f"no parameter {name!r} in problem {self.__dict__.get('problem')}")
 
     def __getitem__(self, name: str) -> Parameter:
@@ -98,6 +269,32 @@ class Parameters:
     def values(self) -> dict[str, Any]:
         """``{name: value}`` for all parameters."""
         return {k: p.value for k, p in self._p.items()}
+
+    def unit_of(self, value: Any) -> Unit:
+        """The unit of a :class:`Value` (or of a MATLAB expression in parameter names),
+        from the units of the parameters it is made of: ``P.unit_of(-P.b / P.J)`` is
+        1/s. A plain number is dimensionless."""
+        expr = value.expr if isinstance(value, Value) else value
+        if not isinstance(expr, str):
+            return parse("1")
+        syms = {n: sp.Symbol(n) for n in self._p}
+        try:
+            e = sp.sympify(expr.replace("^", "**"), locals=syms)
+        except (sp.SympifyError, SyntaxError, TypeError) as exc:
+            raise UnitError(f"cannot read the expression {expr!r}: {exc}") from None
+        units = {}
+        for s in e.free_symbols:
+            if s.name not in self._p:
+                raise UnitError(f"expression {expr!r}: {s.name} is not a parameter of "
+                                f"problem {self.problem}")
+            units[s] = self._p[s.name].parsed
+        return dimension_of(e, units, where=f"the expression {expr}")
+
+    def context(self) -> dict[str, Any]:
+        """``{name: value}`` of the real scalar parameters (a diagram's context)."""
+        return {k: float(p.value) for k, p in self._p.items()
+                if isinstance(p.value, numbers.Real) and not isinstance(p.value, bool)
+                and math.isfinite(p.value)}
 
     def __str__(self) -> str:
         return text_table(["symbol", "value", "unit", "provenance", "note"],

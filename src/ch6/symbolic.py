@@ -20,7 +20,10 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import sympy as sp
 
-__all__ = ["StateModel", "state_model", "transfer_function", "equilibrium"]
+from .units import Unit, UnitError, dimension_of
+from .units import parse as parse_unit
+
+__all__ = ["StateModel", "state_model", "transfer_function", "equilibrium", "UnitCheck"]
 
 
 def _dotted(x: sp.Symbol) -> str:
@@ -58,6 +61,7 @@ class StateModel:
     f: sp.Matrix
     outputs: sp.Matrix | None = None
     meaning: dict = field(default_factory=dict)
+    units: dict = field(default_factory=dict)
 
     def equations(self) -> list[sp.Eq]:
         """The state equations as ``Eq(Derivative(x_i, t), f_i)`` for display."""
@@ -82,12 +86,75 @@ class StateModel:
                         f"state from the initial condition)")
         out = None if self.outputs is None else self.outputs.subs(values)
         return StateModel(self.t, self.states, self.inputs, self.f.subs(values), out,
-                          dict(self.meaning))
+                          dict(self.meaning), dict(self.units))
 
     def with_outputs(self, outputs: Sequence[Any]) -> "StateModel":
         """The same model with output expressions ``y = h(t, x, u)``."""
         return StateModel(self.t, self.states, self.inputs, self.f, sp.Matrix(list(outputs)),
-                          dict(self.meaning))
+                          dict(self.meaning), dict(self.units))
+
+    # -- units -------------------------------------------------------------------------
+    def with_units(self, units: Mapping[Any, Any], params: Any = None, *,
+                   outputs: Sequence[Any] = ()) -> "StateModel":
+        """The same model knowing the units of its symbols (see :meth:`check_units`)."""
+        known = dict(self.units)
+        known.update(_unit_table(self, units, params, outputs))
+        return StateModel(self.t, self.states, self.inputs, self.f, self.outputs,
+                          dict(self.meaning), known)
+
+    def check_units(self, units: Mapping[Any, Any] | None = None, params: Any = None, *,
+                    outputs: Sequence[Any] = ()) -> "UnitCheck":
+        """Check that every term of every state equation has the dimension of its state
+        over time, and every term of every output equation that of its output.
+
+        Parameters
+        ----------
+        units : mapping, optional
+            ``{symbol: unit}`` for the states, inputs and parameters (a symbol or its
+            name; a unit string of :func:`ch6.units.parse`, or a parameter of
+            :class:`ch6.params.Parameters` such as ``P["omega0"]``). Added to the units
+            the model already knows (:meth:`with_units`).
+        params : ch6.params.Parameters, optional
+            Symbols named as a parameter (``J``, ``b``) take that parameter's unit.
+        outputs : sequence of str
+            The unit of each output, in order (required when the model has outputs).
+
+        Returns a :class:`UnitCheck` (displayed as one line, "3 equations, 5 terms:
+        consistent"). Raises :class:`ch6.units.UnitError` naming the equation, the term
+        and both units, or the symbol that has no unit.
+        """
+        table = dict(self.units)
+        table.update(_unit_table(self, units or {}, params, outputs))
+        t_unit = table.setdefault(self.t, parse_unit("s"))
+        rows = [(f"d{x}/dt", x, fi, table.get(x), "its state over time")
+                for x, fi in zip(self.states, self.f)]
+        if self.outputs is not None:
+            for i, hi in enumerate(self.outputs):
+                rows.append((f"output {i + 1}", _OutKey(i), hi, table.get(_OutKey(i)),
+                             "its output"))
+        n_terms = 0
+        for label, key, rhs, unit, what in rows:
+            if unit is None:
+                kind = "output" if isinstance(key, _OutKey) else "state"
+                how = "outputs=[...]" if kind == "output" else "{" + str(key) + ": ...}"
+                raise UnitError(f"units: the {kind} {key} has no unit; declare it ({how})")
+            want = unit / t_unit if not isinstance(key, _OutKey) else unit
+            for term in sp.Add.make_args(sp.sympify(rhs)):
+                if term == 0:
+                    continue
+                n_terms += 1
+                try:
+                    got = dimension_of(term, table, where=f"the term {term}")
+                except UnitError as exc:
+                    raise UnitError(f"units: equation {label} = {rhs}: {exc}") from None
+                if not got.same_dimension(want):
+                    raise UnitError(
+                        f"units: equation {label} = {rhs}: the term {term} has unit {got}, "
+                        f"but {what} has unit {want} ({key} in {unit.text or unit})")
+        used = {s for row in rows for s in sp.sympify(row[2]).free_symbols}
+        return UnitCheck(len(rows), n_terms,
+                         {str(k): (v.text or str(v)) for k, v in table.items()
+                          if not isinstance(k, _OutKey) and (k in used or k in self.states)})
 
     def _check_numeric(self, u: Any) -> None:
         """Raise unless every parameter has a value and the inputs have a source."""
@@ -186,6 +253,77 @@ class StateModel:
         C = h.jacobian(xs).subs(point)
         D = h.jacobian(us).subs(point) if self.inputs else sp.zeros(h.shape[0], 0)
         return sp.simplify(A), sp.simplify(B), sp.simplify(C), sp.simplify(D)
+
+
+class _OutKey(int):
+    """The key of output ``i`` in a unit table (not a symbol)."""
+
+    def __str__(self) -> str:
+        return f"y{int(self) + 1}"
+
+
+def _unit_table(model: StateModel, units: Mapping[Any, Any], params: Any,
+                outputs: Sequence[Any]) -> dict:
+    """``{symbol: Unit}`` from the declarations of :meth:`StateModel.check_units`."""
+    syms = set(model.f.free_symbols) | set(model.states) | set(model.inputs) | {model.t}
+    if model.outputs is not None:
+        syms |= model.outputs.free_symbols
+    by_name = {s.name: s for s in syms if isinstance(s, sp.Symbol)}
+    table: dict = {}
+    for key, unit in units.items():
+        sym = by_name.get(key) if isinstance(key, str) else sp.sympify(key)
+        if sym is None:
+            raise UnitError(f"units: the model has no symbol named {key!r}; its symbols "
+                            f"are {sorted(by_name)}")
+        table[sym] = _as_unit(unit, sym)
+    if params is not None:
+        for name, sym in by_name.items():
+            if sym not in table and name in getattr(params, "_p", {}):
+                table[sym] = params[name].parsed
+    outputs = list(outputs)
+    if outputs:
+        n = 0 if model.outputs is None else model.outputs.shape[0]
+        if len(outputs) != n:
+            raise UnitError(f"units: {len(outputs)} output units for {n} outputs")
+        for i, unit in enumerate(outputs):
+            table[_OutKey(i)] = _as_unit(unit, f"output {i + 1}")
+    return table
+
+
+def _as_unit(unit: Any, what: Any) -> Unit:
+    if isinstance(unit, Unit):
+        return unit
+    if hasattr(unit, "parsed") and hasattr(unit, "provenance"):     # a Parameter
+        return unit.parsed
+    try:
+        return parse_unit(unit)
+    except UnitError as exc:
+        raise UnitError(f"units: {what}: {exc}") from None
+
+
+@dataclass(frozen=True)
+class UnitCheck:
+    """What :meth:`StateModel.check_units` checked: it displays as one line and stores
+    the symbols' units in the output metadata (``ch6.units``), where the book's tests
+    find that the page's model was checked."""
+
+    equations: int
+    terms: int
+    symbols: dict
+
+    def __str__(self) -> str:
+        return f"{self.equations} equations, {self.terms} terms: consistent"
+
+    __repr__ = __str__
+
+    def _repr_mimebundle_(self, include: Any = None, exclude: Any = None):
+        return ({"text/plain": str(self)},
+                {UNITS_METADATA_KEY: {"equations": self.equations, "terms": self.terms,
+                                      "symbols": self.symbols}})
+
+
+#: The output-metadata key of a displayed :class:`UnitCheck`.
+UNITS_METADATA_KEY = "ch6.units"
 
 
 def _order(expr: Any, q: Any, t: sp.Symbol) -> int:

@@ -24,7 +24,7 @@ PACKAGE = Path(ch6.diagram.__file__).parent
 LAYERS: list[set[str]] = [
     {"base", "glyphs"},                      # the error, wires, a model; icon text
     {"blocktypes"},                          # the block types, palette by palette
-    {"compile", "geometry"},                 # the right-hand side; the placed picture
+    {"compile", "geometry", "units"},        # the right-hand side and its units; the picture
     {"icons", "route", "labels"},            # the stages filling the geometry
     {"layout"},                              # placing, routing, labelling
     {"render", "lint"},                      # the picture drawn, checked

@@ -22,6 +22,7 @@ from .blocktypes import BLOCK_TYPES, Block, validate
 from .compile import CompiledDiagram
 from .layout import layout as _layout
 from .lint import check_strict, lint as _lint
+from .units import WireUnits, propagate
 
 #: The output-metadata key under which ``display(diagram)`` stores the description.
 METADATA_KEY = "ch6.diagram"
@@ -38,6 +39,11 @@ class Diagram(Model):
 
     def __init__(self, title: str = "") -> None:
         super().__init__(title)
+        #: The page's parameters ``{name: value}`` (set by :meth:`check_units`, or
+        #: restored from a description): Xcos's context, in which the blocks' dialog
+        #: expressions (``-b/J``) are evaluated.
+        self.context: dict[str, float] = {}
+        self._wire_units: WireUnits | None = None
 
     # -- building ----------------------------------------------------------------------
     def add(self, name: str, block_type: str, *, at: tuple[float, float] | None = None,
@@ -116,6 +122,56 @@ class Diagram(Model):
         flat, wires = self._flatten("")
         return CompiledDiagram(flat, wires, states)
 
+    def check_units(self, params: Any, units: dict | None = None) -> WireUnits:
+        """The unit of every wire, propagated from the parameters' units (see
+        :mod:`ch6.diagram.units`); ``params`` is the page's
+        :class:`~ch6.params.Parameters` (their units, and the context of the
+        description), ``units`` declares ``{block or state: unit}`` of outputs the
+        parameters do not give. Raises :class:`DiagramError` (a Sum of unlike units
+        names the block and the units). Displayed, the result is one line."""
+        from ..params import Value
+        known = set(getattr(params, "_p", {}))
+
+        def value_unit(v: Any) -> Any:
+            if isinstance(v, Value):
+                return params.unit_of(v)
+            if isinstance(v, (list, tuple, np.ndarray)) and np.size(v) > 0 and all(
+                    isinstance(x, Value) for x in np.ravel(np.asarray(v, dtype=object))):
+                return tuple(params.unit_of(x)
+                             for x in np.ravel(np.asarray(v, dtype=object)))
+            return None
+        flat, wires = self._flatten("")
+        sim = CompiledDiagram(flat, wires, None)
+        units = {k: v for k, v in (units or {}).items()}
+        wu = propagate(flat, sim._inputs, wires, value_unit, units)
+        self.context = params.context() if known else {}
+        self._wire_units = wu
+        return wu
+
+    def with_context(self, changes: dict) -> "Diagram":
+        """The same diagram with some parameters of its context changed (``{"b": 1}``):
+        every block parameter written as an expression (``-b/J``) is evaluated again in
+        the changed context, as Xcos does for ``scicos_simulate(scs_m, list(),
+        struct("b", 1))``; plain numbers stay."""
+        from ..params import evaluate
+        unknown = sorted(set(changes) - set(self.context))
+        if unknown:
+            raise DiagramError(f"with_context: {', '.join(unknown)} not in the diagram's "
+                               f"context {sorted(self.context)}")
+        ctx = {**self.context, **changes}
+
+        def redo(desc: dict) -> dict:
+            out = dict(desc, blocks=[], context=ctx)
+            for b in desc["blocks"]:
+                b = dict(b, params=dict(b["params"]))
+                for k, ex in (b.get("exprs") or {}).items():
+                    b["params"][k] = evaluate(ex, ctx)
+                out["blocks"].append(b)
+            out["subsystems"] = {k: redo(v) for k, v in (desc.get("subsystems")
+                                                         or {}).items()}
+            return out
+        return from_description(redo(self.describe()))
+
     def layout(self):
         """Where every block, port, wire and label goes (a
         :class:`~ch6.diagram.layout.Layout`, plain data)."""
@@ -185,12 +241,19 @@ class Diagram(Model):
             entry = {"name": b.name, "type": b.type, "params": params}
             if b.display_name is not None:
                 entry["display_name"] = b.display_name
+            exprs = _exprs(b.params)
+            if exprs:
+                entry["exprs"] = exprs
             out["blocks"].append(entry)
             if b.type == "Subsystem":
                 out["subsystems"][b.name] = b.params["diagram"].describe()
         for w in self._wires:
             out["wires"].append({"from": f"{w.src}:{w.src_port}",
                                  "to": f"{w.dst}:{w.dst_port}", "label": w.label})
+        if self.context:
+            out["context"] = dict(self.context)
+        if self._wire_units is not None:
+            out["wire_units"] = self._wire_units.records()
         return out
 
     def __str__(self) -> str:
@@ -233,6 +296,13 @@ def _jsonable(v: Any) -> Any:
     if isinstance(v, (list, tuple)):
         return [_jsonable(x) for x in v]
     return v
+
+
+def _exprs(params: dict) -> dict[str, str]:
+    """``{param: expression}`` of the parameters that are :class:`ch6.params.Value`
+    (a page's parameter, or arithmetic on them: ``-b/J``)."""
+    from ..params import Value
+    return {k: v.expr for k, v in params.items() if isinstance(v, Value)}
 
 
 def _fmt(v: Any) -> str:
@@ -280,10 +350,14 @@ def from_description(desc: dict, hints: dict | None = None) -> Diagram:
 
 
 def _rebuild(desc: dict, hints: dict, prefix: str) -> Diagram:
+    from ..params import Value
     d = Diagram(desc.get("title", ""))
+    d.context = dict(desc.get("context") or {})
     subs = desc.get("subsystems") or {}
     for b in desc["blocks"]:
         params = {k: _from_json(v) for k, v in (b.get("params") or {}).items()}
+        for k, ex in (b.get("exprs") or {}).items():     # lowest precedence: parenthesised
+            params[k] = Value(float(params[k]), ex, 0)
         if b["type"] == "Subsystem":
             params["diagram"] = _rebuild(subs[b["name"]], hints,
                                          prefix + b["name"] + "/")

@@ -641,6 +641,7 @@ class _Converter:
                 raise XcosError(f"block {self.ctx.prefix}{b.name!r}: no Xcos mapping for "
                                 f"the block type {b.type!r}")
             xb = XCOS_BLOCKS[b.type][1](b, self.ctx)
+            use_expressions(b, xb)
             xb.label = b.shown_name
             _geometry(self.lay, b.name, xb, self.y_top, self.x_left)
             self.index[b.name] = self.add(xb)
@@ -885,6 +886,39 @@ def _link_xml(ln: XLink, ports: list[dict], ids: _Ids, layer_id: str) -> str:
             f'{pts}</Array></mxGeometry></{tag}>')
 
 
+# -- the page's parameters: the context, and dialogs written as expressions -------------
+def context_lines(context: dict) -> list[str]:
+    """The diagram's context as Scilab statements (``J = 2``, ``b = 0.5``), one per
+    parameter of the page, in the order of its table."""
+    return [f"{name} = {num(v)}" for name, v in context.items()]
+
+
+def context_xml(context: dict) -> str:
+    """The ``<Array as="context">`` of a diagram: its parameters, so that a block
+    dialog can say ``-b/J`` and ``scicos_simulate(scs_m, list(), struct("b", 1),
+    "nw")`` runs the model with another ``b``."""
+    body = "".join(f'<add value={quoteattr(c)}/>' for c in context_lines(context))
+    return f'<Array as="context" scilabClass="String[]">{body}</Array>'
+
+
+def use_expressions(b: Block, xb: XBlock) -> None:
+    """Write each dialog entry of ``xb`` that shows a parameter of ``b`` held as a
+    :class:`ch6.params.Value` as its expression (``-b/J`` in place of ``-0.25``): the
+    entries are matched in the order of the block's parameters, by the number they
+    show. Xcos evaluates them in the context (:func:`context_xml`)."""
+    from ..params import Value
+    pos = 0
+    for v in b.params.values():
+        if not isinstance(v, Value):
+            continue
+        shown = num(v)
+        for i in range(pos, len(xb.exprs)):
+            if xb.exprs[i] == shown:
+                xb.exprs[i] = v.expr
+                pos = i + 1
+                break
+
+
 def content_xml(diagram, t_end: float, h: float, ranges: dict | None = None) -> str:
     """The ``content.xml`` of the ``.zcos`` (also a valid ``.xcos`` file)."""
     return _content(diagram, t_end, h, ranges)[0]
@@ -905,7 +939,7 @@ def _content(diagram, t_end: float, h: float,
             f'maximumStepSize="{_f(h)}" realTimeScaling="0.0" solver="{SOLVER_RK4}.0" '
             f'background="-1" gridEnabled="1" title={quoteattr(diagram.title)}>\n'
             f'<!-- written by ch6.diagram.xcos -->\n'
-            f'<Array as="context" scilabClass="String[]"></Array>\n'
+            f'{context_xml(getattr(diagram, "context", {}))}\n'
             f'<mxGraphModel as="model"><root>\n')
     tail = ('\n</root></mxGraphModel>\n<mxCell as="defaultParent" id="0:2:0" '
             'parent="0:1:0"/>\n</XcosDiagram>\n')

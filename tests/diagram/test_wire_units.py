@@ -1,0 +1,230 @@
+"""Units on the wires (ch6.diagram.units), the page's parameters in a diagram's
+description and in its Xcos context, and a parameter study run in Scilab."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from ch6 import ODE4
+from ch6.diagram import Diagram, DiagramError, xcos
+from ch6.params import Parameters, Value
+
+
+def _params() -> Parameters:
+    P = Parameters("test")
+    P.add("J", 2.0, "kg·m²", "assumed")
+    P.add("omega0", 20.0, "rad/s", "assumed")
+    P.add("b", 0.5, "N·m·s/rad", "assumed")
+    P.add("m", 3.0, "kg", "assumed")
+    P.add("k", 12.0, "N/m", "assumed")
+    P.add("c", 1.5, "N·s/m", "assumed")
+    P.add("x0", 0.1, "m", "assumed")
+    P.add("F0", 2.0, "N", "assumed")
+    return P
+
+
+def disk(P: Parameters) -> Diagram:
+    d = Diagram("disk")
+    d.add("Gain", "Gain", gain=-P.b / P.J, at=(1, 1), flip=True)
+    d.add("Integrator", "Integrator", initial_condition=P.omega0, state="omega",
+          at=(1, 0))
+    d.add("Math Function", "Math Function", function="square", at=(2, 2))
+    d.add("Gain1", "Gain", gain=P.b, at=(3, 2))
+    d.add("Integrator2", "Integrator", initial_condition=0.0, state="E_lost", at=(4, 2))
+    d.add("Scope", "Scope", inputs=2, at=(5, 0.7))
+    d.connect("Gain", "Integrator")
+    d.connect("Integrator", "Gain")
+    d.connect("Integrator", "Math Function")
+    d.connect("Math Function", "Gain1")
+    d.connect("Gain1", "Integrator2")
+    d.connect("Integrator", "Scope:1", label="omega")
+    d.connect("Integrator2", "Scope:2", label="E_lost")
+    return d
+
+
+def mass_spring(P: Parameters, c_gain=None) -> Diagram:
+    """m x'' = F0 - c x' - k x, summed as forces."""
+    d = Diagram("mbk")
+    d.add("F", "Step", step_time=0.0, initial_value=0.0, final_value=P.F0)
+    d.add("Sum", "Sum", signs="+--")
+    d.add("inv_m", "Gain", gain=1 / P.m)
+    d.add("v", "Integrator", initial_condition=0.0, state="v")
+    d.add("x", "Integrator", initial_condition=P.x0, state="x")
+    d.add("c", "Gain", gain=P.c if c_gain is None else c_gain, flip=True)
+    d.add("k", "Gain", gain=P.k, flip=True)
+    d.add("Scope", "Scope")
+    d.connect("F", "Sum:1")
+    d.connect("c", "Sum:2")
+    d.connect("k", "Sum:3")
+    d.connect("Sum", "inv_m")
+    d.connect("inv_m", "v")
+    d.connect("v", "x")
+    d.connect("v", "c")
+    d.connect("x", "k")
+    d.connect("x", "Scope")
+    return d
+
+
+def test_units_propagate_through_gains_integrators_and_math():
+    P = _params()
+    wu = disk(P).check_units(P)
+    assert str(wu) == "7 wires, 0 units declared: units consistent"
+    assert wu.unit("Gain") == "1/s²"                 # -b/J times omega
+    assert wu.unit("Integrator2") == "N·m"           # energy: b·omega² integrated
+    assert wu.unit("Math Function") == "1/s²"
+
+
+def test_a_sum_of_forces_is_consistent_and_its_units_are_named():
+    P = _params()
+    wu = mass_spring(P).check_units(P)
+    assert wu.unit("Sum") == "N" and wu.unit("v") == "m/s" and wu.unit("x") == "m"
+
+
+def test_a_sum_of_m_and_m_per_s_fails_naming_the_block_and_units():
+    P = _params()
+    d = Diagram("bad sum")
+    d.add("x0", "Constant", value=P.x0)
+    d.add("v", "Integrator", initial_condition=0.0, state="v")
+    d.add("a", "Constant", value=P.F0 / P.m)
+    d.add("Sum", "Sum", signs="++")
+    d.add("Scope", "Scope")
+    d.connect("a", "v")
+    d.connect("x0", "Sum:1")
+    d.connect("v", "Sum:2")
+    d.connect("Sum", "Scope")
+    with pytest.raises(DiagramError, match=r"Sum block 'Sum'.*unlike units \(1 m, 2 m/s\)"):
+        d.check_units(P)
+
+
+def test_a_wrong_gain_unit_breaks_the_force_sum():
+    P = _params()
+    with pytest.raises(DiagramError, match=r"Sum block 'Sum'.*1 N, 2 m/s², 3 N"):
+        mass_spring(P, c_gain=P.c / P.m).check_units(P)      # c/m on a velocity: m/s²
+
+
+def test_an_integrator_whose_input_is_not_its_state_over_time_fails():
+    P = _params()
+    d = Diagram("wrong integrator")
+    d.add("a", "Constant", value=P.F0)                 # a force into a position
+    d.add("x", "Integrator", initial_condition=P.x0, state="x")
+    d.add("Scope", "Scope")
+    d.connect("a", "x")
+    d.connect("x", "Scope")
+    with pytest.raises(DiagramError, match=r"Integrator block 'x'.*input is in N.*"
+                                           r"must be m/s"):
+        d.check_units(P)
+
+
+def test_plain_numbers_need_declarations_and_declarations_are_checked():
+    P = _params()
+    d = Diagram("fcn")
+    d.add("x", "Integrator", initial_condition=0.0, state="x")
+    d.add("f", "Fcn", expression="-3*u")
+    d.add("Scope", "Scope")
+    d.connect("f", "x")
+    d.connect("x", "f")
+    d.connect("x", "Scope")
+    with pytest.raises(DiagramError, match="no unit reaches"):
+        d.check_units(P)
+    with pytest.raises(DiagramError, match="Integrator block 'x'"):
+        d.check_units(P, units={"x": "m"})            # the Fcn gives m, not m/s
+    assert d.check_units(P, units={"x": "m", "f": "m/s"}).unit("f") == "m/s"
+    with pytest.raises(DiagramError, match="neither a block nor a state"):
+        d.check_units(P, units={"y": "m"})
+    with pytest.raises(DiagramError, match="unknown unit 'furlong'"):
+        d.check_units(P, units={"x": "furlong"})
+
+
+def test_exp_of_a_dimensional_signal_fails():
+    P = _params()
+    d = Diagram("exp")
+    d.add("x", "Constant", value=P.x0)
+    d.add("e", "Math Function", function="exp")
+    d.add("Scope", "Scope")
+    d.connect("x", "e")
+    d.connect("e", "Scope")
+    with pytest.raises(DiagramError, match="exp of a signal in m"):
+        d.check_units(P)
+
+
+def test_description_keeps_expressions_and_context():
+    P = _params()
+    d = disk(P)
+    d.check_units(P)
+    desc = d.describe()
+    gain = desc["blocks"][0]
+    assert gain["params"]["gain"] == -0.25 and gain["exprs"] == {"gain": "-b/J"}
+    assert desc["context"]["b"] == 0.5 and desc["context"]["J"] == 2.0
+    assert {w["unit"] for w in desc["wire_units"]} >= {"1/s", "N·m"}
+    back = Diagram.from_description(desc)
+    g = back._blocks["Gain"].params["gain"]
+    assert isinstance(g, Value) and g.expr == "-b/J" and g == -0.25
+    assert back.context == desc["context"]
+    changed = back.with_context({"b": 1.0})
+    assert changed._blocks["Gain"].params["gain"] == -0.5
+    assert changed._blocks["Gain1"].params["gain"] == 1.0
+    with pytest.raises(DiagramError, match="not in the diagram's context"):
+        back.with_context({"q": 1.0})
+
+
+def test_xcos_writes_the_context_and_the_dialog_expressions():
+    P = _params()
+    d = disk(P)
+    d.check_units(P)
+    xml = xcos.content_xml(d, 2.0, 0.01)
+    assert '<add value="J = 2"/>' in xml and '<add value="b = 0.5"/>' in xml
+    assert 'value="-b/J"' in xml and 'value="omega0"' in xml
+    assert 'value="-0.25"' not in xml
+
+
+def _scilab():
+    if shutil.which("scilab") and shutil.which("xvfb-run"):
+        return ["xvfb-run", "-a", "scilab", "-nw", "-nb", "-quit", "-f"]
+    msg = "Scilab is not installed: the Xcos parameter study was not run"
+    if os.environ.get("CI"):
+        pytest.fail("FAILED in CI: " + msg)
+    pytest.skip(msg)
+
+
+def test_a_parameter_study_in_scilab_matches_the_python_run(tmp_path):
+    """scicos_simulate(scs_m, list(), struct("b", 1), "nw") against the page's
+    diagram with b = 1: its expressions evaluated again, recompiled, run by ODE4."""
+    cmd = _scilab()
+    P = _params()
+    d = disk(P)
+    d.check_units(P)
+    t_end, h = 2.0, 0.01
+    (tmp_path / "m.zcos").write_bytes(xcos.zcos_bytes(d, t_end, h))
+    script = tmp_path / "run.sce"
+    out = tmp_path / "out.txt"
+    script.write_text(
+        "loadXcosLibs(); loadScicos();\n"
+        f'importXcosDiagram("{tmp_path / "m.zcos"}");\n'
+        'Info = scicos_simulate(scs_m, list(), "nw");\n'
+        "base = E_lost.values($);\n"
+        'Info = scicos_simulate(scs_m, list(), struct("b", 1), "nw");\n'
+        f'fprintfMat("{out}", [base, E_lost.values($), omega.values($), '
+        'E_lost.time($)], "%.17g");\n')
+    subprocess.run(cmd + [str(script)], cwd=tmp_path, timeout=300,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    assert out.exists(), "Scilab wrote no result"
+    base, lost, om, t_last = np.loadtxt(out)
+
+    def run(diagram):
+        cd = diagram.compile()
+        sol = solve_ivp(cd.rhs, (0.0, t_end), cd.x0, method=ODE4, dt=h)
+        k = int(np.argmin(abs(sol.t - t_last)))
+        return sol.y[:, k]
+    ref0 = run(d)
+    ref1 = run(d.with_context({"b": 1.0}))
+    assert abs(t_last - (t_end - h)) < 1e-9
+    assert abs(base - ref0[1]) < 1e-6 * abs(ref0[1])
+    assert abs(lost - ref1[1]) < 1e-6 * abs(ref1[1])
+    assert abs(om - ref1[0]) < 1e-6 * abs(ref1[0])
+    assert abs(lost - base) > 1.0                    # the study changed the run
