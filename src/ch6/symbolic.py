@@ -111,9 +111,10 @@ class StateModel:
         ----------
         units : mapping, optional
             ``{symbol: unit}`` for the states, inputs and parameters (a symbol or its
-            name; a unit string of :func:`ch6.units.parse`, or a parameter of
-            :class:`ch6.params.Parameters` such as ``P["omega0"]``). Added to the units
-            the model already knows (:meth:`with_units`).
+            name; a unit string of :func:`ch6.units.parse`, a parameter of
+            :class:`ch6.params.Parameters` such as ``P["omega0"]``, or its value
+            ``P.omega0``, so that a page's ``values`` dict ``{J: P.J, ...}`` serves).
+            Added to the units the model already knows (:meth:`with_units`).
         params : ch6.params.Parameters, optional
             Symbols named as a parameter (``J``, ``b``) take that parameter's unit.
         outputs : sequence of str
@@ -139,7 +140,10 @@ class StateModel:
                 how = "outputs=[...]" if kind == "output" else "{" + str(key) + ": ...}"
                 raise UnitError(f"units: the {kind} {key} has no unit; declare it ({how})")
             want = unit / t_unit if not isinstance(key, _OutKey) else unit
-            for term in sp.Add.make_args(sp.sympify(rhs)):
+            # the summands, products distributed over sums ((a + b)/m: a/m and b/m)
+            summands = sp.expand(sp.sympify(rhs), deep=False, power_exp=False,
+                                 power_base=False, log=False, multinomial=False)
+            for term in sp.Add.make_args(summands):
                 if term == 0:
                     continue
                 n_terms += 1
@@ -275,7 +279,7 @@ def _unit_table(model: StateModel, units: Mapping[Any, Any], params: Any,
         if sym is None:
             raise UnitError(f"units: the model has no symbol named {key!r}; its symbols "
                             f"are {sorted(by_name)}")
-        table[sym] = _as_unit(unit, sym)
+        table[sym] = _as_unit(unit, sym, params)
     if params is not None:
         for name, sym in by_name.items():
             if sym not in table and name in getattr(params, "_p", {}):
@@ -290,9 +294,14 @@ def _unit_table(model: StateModel, units: Mapping[Any, Any], params: Any,
     return table
 
 
-def _as_unit(unit: Any, what: Any) -> Unit:
+def _as_unit(unit: Any, what: Any, params: Any = None) -> Unit:
     if isinstance(unit, Unit):
         return unit
+    if hasattr(unit, "expr") and isinstance(unit, float):           # a ch6.params.Value
+        if params is None:
+            raise UnitError(f"units: {what} is given the value {unit.expr}: pass params= "
+                            f"(the Parameters it comes from) for its unit")
+        return params.unit_of(unit)
     if hasattr(unit, "parsed") and hasattr(unit, "provenance"):     # a Parameter
         return unit.parsed
     try:

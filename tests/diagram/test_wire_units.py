@@ -228,3 +228,11 @@ def test_a_parameter_study_in_scilab_matches_the_python_run(tmp_path):
     assert abs(lost - ref1[1]) < 1e-6 * abs(ref1[1])
     assert abs(om - ref1[0]) < 1e-6 * abs(ref1[0])
     assert abs(lost - base) > 1.0                    # the study changed the run
+
+
+def test_without_a_context_the_dialogs_keep_their_numbers():
+    """A diagram whose units were never checked (a subsystem exported on its own) has
+    no context: an expression would name undefined variables, so numbers stay."""
+    P = _params()
+    xml = xcos.content_xml(disk(P), 2.0, 0.01)
+    assert 'value="-0.25"' in xml and 'value="-b/J"' not in xml

@@ -110,6 +110,9 @@ class _Propagation:
                   if b.type == "Integrator"}
         for key, unit in declared.items():
             name = key if key in flat else states.get(key)
+            if name is None:            # a block inside a subsystem, by its own name
+                inner = [n for n in flat if n.endswith("/" + key)]
+                name = inner[0] if len(inner) == 1 else None
             if name is None:
                 raise DiagramError(f"units: {key!r} is neither a block nor a state of the "
                                    f"diagram")
@@ -209,11 +212,12 @@ class _Propagation:
                 return [ins[0]], True
             return [self.equal(b, out, "offset and gain·input")], False
         if t == "Math Function":
-            return [self.math(b, ins[0])], True
+            return [self.math(name, b, ins[0])], True
         if t == "Fcn":
-            return [self.fcn(b, ins[0])], True
+            return [self.fcn(name, b, ins[0])], True
         if t == "Transfer Fcn":
-            return [_map(lambda x: x * self.tf_ratio(b), ins[0])], False
+            ratio, opaque = self.tf_ratio(b)
+            return [_map(lambda x: x * ratio, ins[0])], opaque
         if t == "Mux":
             flat: list = []
             for x in ins:
@@ -229,7 +233,7 @@ class _Propagation:
             return [], False
         raise DiagramError(f"units: no unit rule for the {t} block {name!r}")
 
-    def math(self, b: Block, x: Sig) -> Sig | None:
+    def math(self, name: str, b: Block, x: Sig) -> Sig | None:
         f = b.params["function"]
         if f == "square":
             return _map(lambda a: a ** 2, x)
@@ -239,7 +243,7 @@ class _Propagation:
             return _map(lambda a: a ** -1, x)
         if f == "pow":
             return _map(lambda a: a ** sp.nsimplify(b.params["exponent"]), x)
-        if b.name in self.declared:
+        if name in self.declared:
             return None
         ok = all(a.dimensionless for a in (x if isinstance(x, tuple) else (x,)))
         if not ok:
@@ -247,8 +251,8 @@ class _Propagation:
                          f"dimensionless (or declare the output's unit)")
         return x
 
-    def fcn(self, b: Block, x: Sig) -> Sig | None:
-        if b.name in self.declared:
+    def fcn(self, name: str, b: Block, x: Sig) -> Sig | None:
+        if name in self.declared:
             return None
         expr = b.params["expression"]
         xs = x if isinstance(x, tuple) else (x,)
@@ -264,7 +268,7 @@ class _Propagation:
         except (UnitError, sp.SympifyError, TypeError) as exc:
             self.fail(b, f"{exc}; declare the unit of its output")
 
-    def tf_ratio(self, b: Block) -> Unit:
+    def tf_ratio(self, b: Block) -> tuple[Unit, bool]:
         num, den = (np.atleast_1d(np.asarray(b.params[k], dtype=object)).tolist()
                     for k in ("numerator", "denominator"))
         units = []
@@ -278,7 +282,7 @@ class _Propagation:
                     continue
                 units.append((cu * _SECOND ** -(n - i), sign))      # c s^(n-i)
         if not units:
-            return _ONE
+            return _ONE, True                      # plain numbers: declare the output
         nums = [u for u, s in units if s == 1]
         dens = [u for u, s in units if s == -1]
         for group, what in ((nums, "numerator"), (dens, "denominator")):
@@ -286,7 +290,7 @@ class _Propagation:
                 self.equal(b, group, f"{what} terms")
         top = nums[0] if nums else _ONE
         bottom = dens[0] if dens else _ONE
-        return top / bottom
+        return top / bottom, False
 
     def run(self, wires: list[Wire]) -> dict[Port, Sig]:
         known: dict[Port, Sig] = {}

@@ -564,8 +564,10 @@ class _Context:
         self.taps = taps if taps is not None else []   # (variable, flattened signal)
 
     def sub(self, name: str) -> "_Context":
-        return _Context(self.widths, self.t_end, self.h, self.prefix + name + "/",
-                        self.taps, self.ranges)
+        c = _Context(self.widths, self.t_end, self.h, self.prefix + name + "/",
+                     self.taps, self.ranges)
+        c.params = getattr(self, "params", {})     # the top diagram's context
+        return c
 
     def widths_in(self, block: str, n: int) -> list[int]:
         return [int(self.widths.get(f"{self.prefix}{block}:{k}", 1))
@@ -641,7 +643,7 @@ class _Converter:
                 raise XcosError(f"block {self.ctx.prefix}{b.name!r}: no Xcos mapping for "
                                 f"the block type {b.type!r}")
             xb = XCOS_BLOCKS[b.type][1](b, self.ctx)
-            use_expressions(b, xb)
+            use_expressions(b, xb, getattr(self.ctx, "params", {}))
             xb.label = b.shown_name
             _geometry(self.lay, b.name, xb, self.y_top, self.x_left)
             self.index[b.name] = self.add(xb)
@@ -901,22 +903,29 @@ def context_xml(context: dict) -> str:
     return f'<Array as="context" scilabClass="String[]">{body}</Array>'
 
 
-def use_expressions(b: Block, xb: XBlock) -> None:
+def use_expressions(b: Block, xb: XBlock, context: dict) -> None:
     """Write each dialog entry of ``xb`` that shows a parameter of ``b`` held as a
-    :class:`ch6.params.Value` as its expression (``-b/J`` in place of ``-0.25``): the
-    entries are matched in the order of the block's parameters, by the number they
-    show. Xcos evaluates them in the context (:func:`context_xml`)."""
+    :class:`ch6.params.Value` as its expression (``-b/J`` in place of ``-0.25``). An
+    entry is matched by the number it shows, and only where that is unambiguous: the
+    entries showing a number are as many as the Values showing it (then paired in
+    order). A masked superblock (its dialog feeds its own context) keeps its numbers.
+    Xcos evaluates the expressions in the diagram's context (:func:`context_xml`): an
+    expression naming a parameter the context lacks (a subsystem exported on its own
+    has none) is not written."""
     from ..params import Value
-    pos = 0
+    if xb.child is not None:
+        return
+    names = set(context)
+    values: dict[str, list[str]] = {}
     for v in b.params.values():
-        if not isinstance(v, Value):
-            continue
-        shown = num(v)
-        for i in range(pos, len(xb.exprs)):
-            if xb.exprs[i] == shown:
-                xb.exprs[i] = v.expr
-                pos = i + 1
-                break
+        if isinstance(v, Value) and np.ndim(v) == 0 and math.isfinite(v) and set(
+                re.findall(r"(?<![\d.])[A-Za-z_]\w*", v.expr)) <= names:
+            values.setdefault(num(v), []).append(v.expr)
+    for shown, exprs in values.items():
+        slots = [i for i, e in enumerate(xb.exprs) if e == shown]
+        if len(slots) == len(exprs):
+            for i, ex in zip(slots, exprs):
+                xb.exprs[i] = ex
 
 
 def content_xml(diagram, t_end: float, h: float, ranges: dict | None = None) -> str:
@@ -929,6 +938,7 @@ def _content(diagram, t_end: float, h: float,
     if not (t_end > 0 and h > 0):
         raise XcosError(f"{diagram.title!r}: t_end and h must be positive")
     ctx = _Context(_widths(diagram), float(t_end), float(h), ranges=ranges)
+    ctx.params = dict(getattr(diagram, "context", {}))
     xd = _convert(diagram, ctx)
     ids = _Ids()
     body = _diagram_xml(xd, ids, "0:1:0", "0:2:0")
