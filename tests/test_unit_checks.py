@@ -25,11 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted((ROOT / "book" / "problems").glob("p6_*.ipynb"))
 
 #: Pages whose diagrams are not (yet) checked, and why.
-UNCHECKED_DIAGRAMS = {
-    "p6_07": "its diagrams are built inside the sweep function, one per frequency",
-    "p6_12": "the text's system is dimensionless, its time too; the wire check knows "
-             "only Integrators in seconds",
-}
+UNCHECKED_DIAGRAMS: dict[str, str] = {}
 
 
 def _sections(nb) -> list[tuple[str, object]]:

@@ -143,7 +143,7 @@ def test_outputs_and_functions():
     k, c, x0 = sp.symbols("k c x0")
     m = StateModel(t, [x], [u], sp.Matrix([-k * x + c * sp.sign(u) * sp.exp(-x / x0)]))
     units = {"x": "m", "u": "N", "k": "1/s", "c": "m/s", "x0": "m"}
-    assert str(m.check_units(units)) == "1 equations, 2 terms: consistent"
+    assert str(m.check_units(units)) == "1 equation, 2 terms: consistent"
     with pytest.raises(UnitError, match=r"exp\(-x/x0\).*must be dimensionless"):
         m.check_units({**units, "x0": "s"})
     mo = m.with_outputs([k * x * u])

@@ -321,7 +321,9 @@ class UnitCheck:
     symbols: dict
 
     def __str__(self) -> str:
-        return f"{self.equations} equations, {self.terms} terms: consistent"
+        eq = "equation" if self.equations == 1 else "equations"
+        te = "term" if self.terms == 1 else "terms"
+        return f"{self.equations} {eq}, {self.terms} {te}: consistent"
 
     __repr__ = __str__
 

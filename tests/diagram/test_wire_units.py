@@ -236,3 +236,19 @@ def test_without_a_context_the_dialogs_keep_their_numbers():
     P = _params()
     xml = xcos.content_xml(disk(P), 2.0, 0.01)
     assert 'value="-0.25"' in xml and 'value="-b/J"' not in xml
+
+
+def test_a_dimensionless_system_has_a_dimensionless_time():
+    P = Parameters("nd")
+    P.add("a", 2.0, "1", "assumed")
+    P.add("x0", 1.0, "1", "assumed")
+    d = Diagram("x' = -a x")
+    d.add("g", "Gain", gain=-P.a)
+    d.add("x", "Integrator", initial_condition=P.x0, state="x")
+    d.add("Scope", "Scope")
+    d.connect("g", "x")
+    d.connect("x", "g")
+    d.connect("x", "Scope")
+    with pytest.raises(DiagramError, match="must be 1/s"):
+        d.check_units(P)
+    assert str(d.check_units(P, time="1")).startswith("3 wires")

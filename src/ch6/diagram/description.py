@@ -122,12 +122,14 @@ class Diagram(Model):
         flat, wires = self._flatten("")
         return CompiledDiagram(flat, wires, states)
 
-    def check_units(self, params: Any, units: dict | None = None) -> WireUnits:
+    def check_units(self, params: Any, units: dict | None = None,
+                    time: str = "s") -> WireUnits:
         """The unit of every wire, propagated from the parameters' units (see
         :mod:`ch6.diagram.units`); ``params`` is the page's
         :class:`~ch6.params.Parameters` (their units, and the context of the
         description), ``units`` declares ``{block or state: unit}`` of outputs the
-        parameters do not give. Raises :class:`DiagramError` (a Sum of unlike units
+        parameters do not give, ``time`` the unit of time ("1" for a dimensionless
+        system). Raises :class:`DiagramError` (a Sum of unlike units
         names the block and the units). Displayed, the result is one line."""
         from ..params import Value
         known = set(getattr(params, "_p", {}))
@@ -143,7 +145,7 @@ class Diagram(Model):
         flat, wires = self._flatten("")
         sim = CompiledDiagram(flat, wires, None)
         units = {k: v for k, v in (units or {}).items()}
-        wu = propagate(flat, sim._inputs, wires, value_unit, units)
+        wu = propagate(flat, sim._inputs, wires, value_unit, units, time)
         self.context = params.context() if known else {}
         self._wire_units = wu
         return wu

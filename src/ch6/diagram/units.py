@@ -87,8 +87,9 @@ class WireUnits:
         raise DiagramError(f"no wire leaves {src}:{port}")
 
     def __str__(self) -> str:
-        return (f"{len(self.wires)} wires, {self.declared} units declared: "
-                f"units consistent")
+        n, k = len(self.wires), self.declared
+        return (f"{n} wire{'' if n == 1 else 's'}, {k} unit{'' if k == 1 else 's'} "
+                f"declared: units consistent")
 
     __repr__ = __str__
 
@@ -103,8 +104,9 @@ class WireUnits:
 class _Propagation:
     def __init__(self, flat: dict[str, Block], inputs: dict[str, list[Port]],
                  value_unit: Callable[[Any], Unit | None],
-                 declared: Mapping[str, Any]) -> None:
+                 declared: Mapping[str, Any], time: Unit = _SECOND) -> None:
         self.flat, self.inputs, self.value_unit = flat, inputs, value_unit
+        self.time = time
         self.declared: dict[str, Sig] = {}
         states = {(b.params.get("state") or n): n for n, b in flat.items()
                   if b.type == "Integrator"}
@@ -147,7 +149,7 @@ class _Propagation:
         t, p = b.type, b.params
         known = all(x is not None for x in ins)
         if t == "Clock":
-            return [_SECOND], False
+            return [self.time], False
         if t in ("Constant", "Step", "Pulse Generator", "Sine Wave"):
             keys = {"Constant": ["value"], "Step": ["final_value", "initial_value"],
                     "Pulse Generator": ["amplitude"],
@@ -160,7 +162,7 @@ class _Propagation:
             units = [u for u in (self.param(b, "slope"), self.param(b, "initial_output"))
                      if u is not None]
             if self.param(b, "slope") is not None:
-                units[0] = units[0] * _SECOND
+                units[0] = units[0] * self.time
             if not units:
                 return [_ONE], True
             return [self.equal(b, units, "parameters")], False
@@ -170,9 +172,9 @@ class _Propagation:
             ic = self.param(b, "initial_condition")
             if ic is not None:
                 return [ic], False
-            return [None if ins[0] is None else _map(lambda x: x * _SECOND, ins[0])], True
+            return [None if ins[0] is None else _map(lambda x: x * self.time, ins[0])], True
         if t == "Derivative":
-            return [None if ins[0] is None else _map(lambda x: x / _SECOND, ins[0])], False
+            return [None if ins[0] is None else _map(lambda x: x / self.time, ins[0])], False
         if t in ("State-Space",):
             return [None], True
         if t in ("Sum", "Manual Switch") and not known:
@@ -280,7 +282,7 @@ class _Propagation:
                 cu = self.value_unit(c)
                 if cu is None:
                     continue
-                units.append((cu * _SECOND ** -(n - i), sign))      # c s^(n-i)
+                units.append((cu * self.time ** -(n - i), sign))      # c s^(n-i)
         if not units:
             return _ONE, True                      # plain numbers: declare the output
         nums = [u for u, s in units if s == 1]
@@ -316,7 +318,7 @@ class _Propagation:
                     elif not _same(old, o):
                         self.fail(b, f"output {k} is {_text(old)} and {_text(o)}")
                 if b.type == "Integrator" and ins[0] is not None and (name, 1) in known:
-                    want = _map(lambda a: a / _SECOND, known[(name, 1)])
+                    want = _map(lambda a: a / self.time, known[(name, 1)])
                     if not _same(ins[0], want):
                         state = b.params.get("state") or name
                         self.fail(b, f"its input is in {_text(ins[0])}, but its state "
@@ -332,12 +334,13 @@ class _Propagation:
 
 def propagate(flat: dict[str, Block], inputs: dict[str, list[Port]], wires: list[Wire],
               value_unit: Callable[[Any], Unit | None],
-              declared: Mapping[str, Any] | None = None) -> WireUnits:
+              declared: Mapping[str, Any] | None = None, time: Any = "s") -> WireUnits:
     """The unit of every wire (see the module's text). ``inputs`` maps each block to the
     ports feeding it (:class:`~ch6.diagram.CompiledDiagram`'s), ``value_unit(v)`` gives
     the unit of a parameter value (None for a plain number), ``declared`` the declared
-    output units by block or state name. Raises :class:`~ch6.diagram.DiagramError`."""
-    prop = _Propagation(flat, inputs, value_unit, declared or {})
+    output units by block or state name, ``time`` the unit of time (seconds; "1" for a
+    dimensionless system). Raises :class:`~ch6.diagram.DiagramError`."""
+    prop = _Propagation(flat, inputs, value_unit, declared or {}, parse(time))
     known = prop.run(wires)
     return WireUnits({(w.src, w.src_port, w.dst, w.dst_port): known[(w.src, w.src_port)]
                       for w in wires}, len(prop.declared))
