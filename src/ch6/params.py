@@ -57,20 +57,46 @@ class Value(float):
     dialog and a parameter study can change ``b``. It *is* the float: it prints,
     formats, compares and hashes as the float, and numpy and sympy take it as one
     (numpy functions return plain floats). :meth:`Parameters.unit_of` gives its unit.
+
+    The expression is built only when it is asked for: arithmetic records its operands
+    and an operator, so a Value in a right-hand side evaluated a million times costs
+    little more than the float.
     """
 
+    __slots__ = ("_e", "_lazy")
+
     def __new__(cls, value: Any, expr: str | None = None, prec: int | None = None):
-        obj = super().__new__(cls, value)
-        if expr is None:
-            expr, prec = _number_expr(value)
-        obj._expr = expr
-        obj._prec = _ATOM if prec is None else prec
+        obj = float.__new__(cls, value)
+        obj._e = None if expr is None else (expr, _ATOM if prec is None else prec)
+        obj._lazy = None
         return obj
+
+    def _pair(self) -> tuple[str, int]:
+        """(expression, precedence of its top operator), built on first use."""
+        e = self._e
+        if e is None:
+            lazy = self._lazy
+            if lazy is None:
+                e = _number_expr(self)
+            elif lazy[0] == "neg":
+                e = _neg_pair(_operand(lazy[1]))
+            else:
+                e = _binary(lazy[0], _operand(lazy[1]), _operand(lazy[2]))
+            self._e, self._lazy = e, None
+        return e
 
     @property
     def expr(self) -> str:
         """The MATLAB/Scilab expression of this value in parameter names."""
-        return self._expr
+        return self._pair()[0]
+
+    @property
+    def _expr(self) -> str:
+        return self._pair()[0]
+
+    @property
+    def _prec(self) -> int:
+        return self._pair()[1]
 
     def __repr__(self) -> str:
         return float.__repr__(self)
@@ -78,7 +104,8 @@ class Value(float):
     __str__ = __repr__
 
     def __reduce__(self):
-        return (Value, (float(self), self._expr, self._prec))
+        expr, prec = self._pair()
+        return (Value, (float(self), expr, prec))
 
     def __copy__(self):
         return self
@@ -87,13 +114,18 @@ class Value(float):
         return self
 
 
-def _operand(x: Any) -> tuple[str, int] | None:
+def _is_number(x: Any) -> bool:
+    t = type(x)
+    if t is float or t is int or t is Value:
+        return True
+    return (isinstance(x, numbers.Real) and not isinstance(x, bool)
+            and not isinstance(x, np.ndarray))
+
+
+def _operand(x: Any) -> tuple[str, int]:
     if isinstance(x, Value):
-        return x._expr, x._prec
-    if isinstance(x, numbers.Real) and not isinstance(x, bool) and not isinstance(
-            x, np.ndarray):
-        return _number_expr(x)
-    return None
+        return x._pair()
+    return _number_expr(x)
 
 
 def _wrap(e: tuple[str, int], need: int) -> str:
@@ -115,14 +147,16 @@ def _binary(op: str, a: tuple[str, int], b: tuple[str, int]) -> tuple[str, int]:
 
 
 def _arith(op: str, fop: str, swap: bool = False):
+    fmethod = getattr(float, fop)
+
     def method(self, other):
-        res = getattr(float, fop)(self, other)
-        o = _operand(other)
-        if res is NotImplemented or o is None or not isinstance(res, float):
+        res = fmethod(self, other)
+        if type(res) is not float or not _is_number(other):
             return res
-        a, b = ((o, (self._expr, self._prec)) if swap else ((self._expr, self._prec), o))
-        expr, prec = _binary(op, a, b)
-        return Value(res, expr, prec)
+        out = float.__new__(Value, res)
+        out._e = None
+        out._lazy = (op, other, self) if swap else (op, self, other)
+        return out
     method.__name__ = fop
     return method
 
@@ -133,13 +167,17 @@ for _op, _name in (("+", "add"), ("-", "sub"), ("*", "mul"), ("/", "truediv"),
     setattr(Value, f"__r{_name}__", _arith(_op, f"__r{_name}__", swap=True))
 
 
+def _neg_pair(e: tuple[str, int]) -> tuple[str, int]:
+    if e[1] in (_ADD, _NEG):          # -(a + b); -(-x): keep it readable
+        return f"-({e[0]})", _NEG
+    return "-" + e[0], min(e[1], _NEG)
+
+
 def _neg(self):
-    e = (self._expr, self._prec)
-    if self._prec == _ADD:
-        return Value(-float(self), f"-({self._expr})", _NEG)
-    if self._prec == _NEG:          # -(-x): keep it readable
-        return Value(-float(self), f"-({self._expr})", _NEG)
-    return Value(-float(self), "-" + e[0], min(self._prec, _NEG))
+    out = float.__new__(Value, -float(self))
+    out._e = None
+    out._lazy = ("neg", self)
+    return out
 
 
 Value.__neg__ = _neg
@@ -245,19 +283,26 @@ class Parameters:
             value = float(value)
         self._p[name] = Parameter(name, symbol or name, value, text, provenance, note,
                                   parsed)
+        if not hasattr(type(self), name):
+            # read as a plain attribute (a right-hand side reads P.b at every call);
+            # __getattr__ answers the names that a method of the class shadows
+            self.__dict__[name] = self._value(name)
 
     def derive(self, name: str, value: Any, unit: str | Sequence[str], *, symbol: str | None = None,
                note: str = "") -> None:
         """Add a value computed from others (provenance "derived")."""
         self.add(name, value, unit, "derived", symbol=symbol, note=note)
 
+    def _value(self, name: str) -> Any:
+        v = self._p[name].value
+        if isinstance(v, (float, np.floating)) and not isinstance(v, bool):
+            return Value(v, name)
+        return v
+
     def __getattr__(self, name: str) -> Any:
         p = self.__dict__.get("_p", {})
         if name in p:
-            v = p[name].value
-            if isinstance(v, (float, np.floating)) and not isinstance(v, bool):
-                return Value(v, name)
-            return v
+            return self._value(name)
         raise AttributeError(f"no parameter {name!r} in problem {self.__dict__.get('problem')}")
 
     def __getitem__(self, name: str) -> Parameter:
