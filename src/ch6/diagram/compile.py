@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import replace
 from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
@@ -43,6 +44,16 @@ def _inputs(flat: dict[str, Block], wires: list[Wire]) -> dict[str, list[Port]]:
                 raise DiagramError(f"input port {k} of {b.type} block {name!r} is not "
                                    f"connected{where}")
     return {n: [feeds[(n, k)] for k in range(1, n_in(b) + 1)] for n, b in flat.items()}
+
+
+def _plain(b: Block) -> Block:
+    """The block with plain floats for parameters held as a float subclass (a page's
+    :class:`ch6.params.Value`, which records its expression at every operation): the
+    compiled model evaluates its blocks at every step, where that would only cost."""
+    held = [k for k, v in b.params.items() if isinstance(v, float) and type(v) is not float]
+    if not held:
+        return b
+    return replace(b, params={**b.params, **{k: float(b.params[k]) for k in held}})
 
 
 def _linear(b: Block) -> StateSpace:
@@ -107,6 +118,7 @@ class CompiledDiagram:
 
     def __init__(self, flat: dict[str, Block], wires: list[Wire],
                  states: Sequence[str] | None) -> None:
+        flat = {n: _plain(b) for n, b in flat.items()}
         self._blocks = flat
         self._inputs = _inputs(flat, wires)
         self._ss = {n: _linear(b) for n, b in flat.items()
