@@ -44,7 +44,7 @@ def disk(P: Parameters) -> Diagram:
     d.connect("Math Function", "Gain1")
     d.connect("Gain1", "Integrator2")
     d.connect("Integrator", "Scope:1", label="omega")
-    d.connect("Integrator2", "Scope:2", label="E_lost")
+    d.connect("Integrator2", "Scope:2", label=r"$E_\mathrm{lost}$")  # E_lost in Scilab
     return d
 
 
