@@ -226,7 +226,7 @@ class Parameter:
     @property
     def parsed(self) -> Unit:
         """The parsed unit (:class:`ch6.units.Unit`); a vector of mixed units has one
-        per element (:attr:`units`), and asking for a single one is an error."""
+        per element (``units``), and asking for a single one is an error."""
         if len(self.units) != 1:
             raise UnitError(f"parameter {self.name!r} has one unit per element "
                             f"({self.unit}); use .units")

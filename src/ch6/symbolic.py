@@ -107,6 +107,10 @@ class StateModel:
         """Check that every term of every state equation has the dimension of its state
         over time, and every term of every output equation that of its output.
 
+        Returns a :class:`UnitCheck` (displayed as one line, "3 equations, 5 terms:
+        consistent"). Raises :class:`ch6.units.UnitError` naming the equation, the term
+        and both units, or the symbol that has no unit.
+
         Parameters
         ----------
         units : mapping, optional
@@ -119,10 +123,6 @@ class StateModel:
             Symbols named as a parameter (``J``, ``b``) take that parameter's unit.
         outputs : sequence of str
             The unit of each output, in order (required when the model has outputs).
-
-        Returns a :class:`UnitCheck` (displayed as one line, "3 equations, 5 terms:
-        consistent"). Raises :class:`ch6.units.UnitError` naming the equation, the term
-        and both units, or the symbol that has no unit.
         """
         table = dict(self.units)
         table.update(_unit_table(self, units or {}, params, outputs))

@@ -1,4 +1,4 @@
-"""Units as data: the book's unit strings parsed into :mod:`sympy.physics.units`.
+"""Units as data: the book's unit strings parsed into ``sympy.physics.units``.
 
 Every parameter of a page (:class:`ch6.params.Parameters`), every state of its model
 (:meth:`ch6.symbolic.StateModel.check_units`) and every wire of its diagram
