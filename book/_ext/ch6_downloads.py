@@ -270,7 +270,7 @@ the book. Unpack it, and in its folder (you need Python 3.11 or newer with `venv
 
 ```bash
 python -m zipfile -e {n["source"]} . && cd {src}
-make book    # makes the pinned environment in .venv, builds the HTML book into _build/html
+make book    # the pinned environment in .venv, then the HTML book in _build/html
 make test    # lint, unit tests, every notebook re-run and compared, the book, its checks
 ```
 
