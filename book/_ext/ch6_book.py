@@ -292,12 +292,20 @@ def _html_escape(s: str) -> str:
 
 def _link_xcos(app: Sphinx, pagename: str, templatename: str, context: dict,
                doctree: Any) -> None:
-    files = getattr(app, "ch6_xcos", {}).get(Path(pagename).name)
+    _insert_paragraph(app, "ch6_xcos", pagename, context, _BLOCK_DIAGRAM,
+                      lambda files, href: xcos_paragraph(
+                          files, lambda n: href(f"{XCOS_DIR}/{n}.zcos")))
+
+
+def _insert_paragraph(app: Sphinx, attr: str, pagename: str, context: dict,
+                      where: re.Pattern, paragraph: Any) -> None:
+    """Put ``paragraph(files, href)`` after the first match of ``where`` in the page's
+    body, for the download files ``getattr(app, attr)`` holds for this page."""
+    files = getattr(app, attr, {}).get(Path(pagename).name)
     if not files or "body" not in context:
         return
-    para = xcos_paragraph(files, lambda n: context["pathto"](f"{XCOS_DIR}/{n}.zcos", 1))
-    context["body"] = _BLOCK_DIAGRAM.sub(lambda m: m.group(1) + para, context["body"],
-                                         count=1)
+    para = paragraph(files, lambda path: context["pathto"](path, 1))
+    context["body"] = where.sub(lambda m: m.group(1) + para, context["body"], count=1)
 
 
 MATLAB_DIR = "_downloads/matlab"
@@ -400,12 +408,9 @@ def matlab_paragraph(files: list[tuple[str, str]], href: Any) -> str:
 
 def _link_matlab(app: Sphinx, pagename: str, templatename: str, context: dict,
                  doctree: Any) -> None:
-    files = getattr(app, "ch6_matlab", {}).get(Path(pagename).name)
-    if not files or "body" not in context:
-        return
-    para = matlab_paragraph(files, lambda n: context["pathto"](f"{MATLAB_DIR}/{n}", 1))
-    context["body"] = _XCOS_AFTER_HEADING.sub(lambda m: m.group(1) + para,
-                                              context["body"], count=1)
+    _insert_paragraph(app, "ch6_matlab", pagename, context, _XCOS_AFTER_HEADING,
+                      lambda files, href: matlab_paragraph(
+                          files, lambda n: href(f"{MATLAB_DIR}/{n}")))
 
 
 def _set_version(app: Sphinx, config: Any) -> None:
