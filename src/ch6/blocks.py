@@ -52,6 +52,7 @@ __all__ = [
 _EPS = float(np.finfo(float).eps)
 #: An edge and a time closer than this many units of round-off are the same instant.
 _EDGE_ULPS = 16.0
+_TOL = _EDGE_ULPS * _EPS
 
 
 def _out(value: np.ndarray, scalar: bool) -> Any:
@@ -61,14 +62,20 @@ def _out(value: np.ndarray, scalar: bool) -> Any:
 def _after(t: Any, edge: float) -> Any:
     """Whether ``t`` is at or after ``edge`` (right-continuous): a bool for a scalar,
     a bool array for an array. A :class:`LeftLimit` time at the edge counts as before it."""
-    if isinstance(t, float) or _is_scalar(t):       # float first: the ODE hot path
+    cls = t.__class__
+    if cls is float or cls is LeftLimit or _is_scalar(t):   # the ODE hot path first
+        # Written without builtins (max, abs): on a scalar, each call costs more than the
+        # arithmetic, and a source block is called four times per RK4 step.
         tf = float(t)
-        tol = _EDGE_ULPS * _EPS * max(abs(tf), abs(edge))
+        ef = float(edge)
+        a = tf if tf >= 0.0 else -tf
+        e = ef if ef >= 0.0 else -ef
+        tol = _TOL * (e if e > a else a)           # NaN when t is NaN
         if not tol < 1e300:                        # t is NaN or infinite
             if tf != tf:
                 _bad_time(t)
             return tf > 0.0                         # +inf is after any edge, -inf before
-        return tf > edge + tol if isinstance(t, LeftLimit) else tf >= edge - tol
+        return tf > ef + tol if cls is LeftLimit else tf >= ef - tol
     tt = np.asarray(t, dtype=float)
     if np.isnan(tt).any():
         _bad_time(tt)
@@ -123,9 +130,11 @@ def step(t: Any, step_time: float = 1.0, initial_value: float = 0.0,
     >>> step([0.0, 0.5, 1.0, 1.5], step_time=1.0, final_value=5.0)
     array([0., 0., 5., 5.])
     """
-    _check_finite("step_time", step_time)
-    on = _after(t, step_time)
-    if isinstance(on, bool):
+    st = float(step_time)
+    if not st - st == 0.0:                     # NaN or infinite (cheaper than a call)
+        _check_finite("step_time", step_time)
+    on = _after(t, st)
+    if on.__class__ is bool:
         return float(final_value if on else initial_value)
     return np.where(on, float(final_value), float(initial_value))
 
@@ -152,7 +161,15 @@ def pulse(t: Any, amplitude: float = 1.0, start_time: float = 0.0, width: float 
     """
     if not width >= 0:
         raise ValueError(f"pulse width must be >= 0 s, got width={width!r}")
-    return step(t, start_time, 0.0, amplitude) - step(t, start_time + width, 0.0, amplitude)
+    t0, a = float(start_time), float(amplitude)
+    t1 = t0 + float(width)
+    if not (t0 - t0 == 0.0 and t1 - t1 == 0.0):
+        _check_finite("start_time", t0)
+        _check_finite("start_time + width", t1)
+    on, off = _after(t, t0), _after(t, t1)
+    if on.__class__ is bool:                   # a scalar time: the ODE hot path
+        return (a if on else 0.0) - (a if off else 0.0)
+    return np.where(on, a, 0.0) - np.where(off, a, 0.0)
 
 
 def pulse_generator(t: Any, amplitude: float = 1.0, period: float = 1.0, pulse_width: float = 50.0,
@@ -184,19 +201,22 @@ def pulse_generator(t: Any, amplitude: float = 1.0, period: float = 1.0, pulse_w
     >>> pulse_generator(t, amplitude=5500, period=0.02, pulse_width=10)
     array([5500., 5500.,    0., 5500.])
     """
-    if not (np.isfinite(period) and period > 0):
+    if not (math.isfinite(period) and period > 0):
         raise ValueError(f"Pulse Generator period must be a finite positive number of "
                          f"seconds, got {period!r}")
     if not 0.0 <= pulse_width <= 100.0:
         raise ValueError(f"Pulse Generator pulse_width is a percentage of the period and "
                          f"must lie in 0-100, got {pulse_width!r}")
     _check_finite("phase_delay", phase_delay)
-    w = pulse_width / 100.0
+    # plain floats: a parameter may be a ch6.params.Value (slower arithmetic)
+    period, phase_delay = float(period), float(phase_delay)
+    w = float(pulse_width) / 100.0
     if _is_scalar(t):
         phase = (float(t) - phase_delay) / period          # in cycles
-        if not math.isfinite(phase):
+        if not phase - phase == 0.0:                       # NaN or infinite
             _bad_time(t, "pulse_generator")
-        tol = _EDGE_ULPS * _EPS * max(abs(phase), 1.0)
+        ap = phase if phase >= 0.0 else -phase
+        tol = _TOL * (ap if ap > 1.0 else 1.0)
         n = round(phase)
         if abs(phase - n) <= tol:                          # at a rising edge
             if isinstance(t, LeftLimit):                   # end of the previous cycle
@@ -247,8 +267,9 @@ def sine_wave(t: Any, amplitude: float = 1.0, frequency: float = 1.0, phase: flo
         no value), naming which.
     """
     if _is_scalar(t):
-        try:
-            v = amplitude * math.sin(frequency * float(t) + phase) + bias
+        try:   # plain floats: a parameter may be a ch6.params.Value (slower arithmetic)
+            v = (float(amplitude) * math.sin(float(frequency) * float(t) + float(phase))
+                 + float(bias))
         except ValueError:                                 # math.sin(inf)
             v = math.nan
         if v - v == 0.0:                                   # finite (cheap test)
@@ -288,9 +309,9 @@ def ramp(t: Any, slope: float = 1.0, start_time: float = 0.0, initial_output: fl
         "Initial output".
     """
     if _is_scalar(t):
-        tf = float(t)
-        if tf > start_time:
-            return initial_output + slope * (tf - start_time)
+        tf, t0 = float(t), float(start_time)
+        if tf > t0:
+            return float(initial_output) + float(slope) * (tf - t0)
         return float(initial_output)
     tt = np.asarray(t, dtype=float)
     return initial_output + slope * np.maximum(tt - start_time, 0.0)
@@ -321,13 +342,18 @@ def saturation(u: Any, upper_limit: float = 0.5, lower_limit: float = -0.5) -> A
     >>> saturation(np.array([-1.0, 0.2, 3.0]), upper_limit=2.4, lower_limit=0.0)
     array([0. , 0.2, 2.4])
     """
-    if np.isnan(upper_limit) or np.isnan(lower_limit):
+    if upper_limit != upper_limit or lower_limit != lower_limit:   # NaN
         raise ValueError("Saturation limits must not be NaN")
     if lower_limit > upper_limit:
         raise ValueError(f"Saturation lower_limit ({lower_limit!r}) is above upper_limit "
                          f"({upper_limit!r}); swap them")
     if _is_scalar(u):
-        return float(min(max(float(u), lower_limit), upper_limit))
+        x = float(u)             # comparisons, not min/max: NaN passes through, as np.clip
+        if x < lower_limit:
+            return float(lower_limit)
+        if x > upper_limit:
+            return float(upper_limit)
+        return x
     return np.clip(np.asarray(u, dtype=float), lower_limit, upper_limit)
 
 
@@ -345,6 +371,8 @@ def dead_zone(u: Any, start: float = -0.5, end: float = 0.5) -> Any:
     """
     if start > end:
         raise ValueError(f"Dead Zone start ({start!r}) is above end ({end!r}); swap them")
+    if u.__class__ is float:                     # the ODE hot path
+        return u - float(end) if u > end else (u - float(start) if u < start else 0.0)
     uu = np.asarray(u, dtype=float)
     y = np.where(uu > end, uu - end, np.where(uu < start, uu - start, 0.0))
     return _out(y, _is_scalar(u))
@@ -382,7 +410,7 @@ def coulomb_viscous_friction(u: Any, offset: float = 1.0, gain: float = 1.0) -> 
                          f"got offset={offset!r}, gain={gain!r}")
     if _is_scalar(u):
         uf = float(u)
-        return gain * uf + offset * sign(uf)
+        return float(gain) * uf + float(offset) * (1.0 if uf > 0 else (-1.0 if uf < 0 else 0.0))
     uu = np.asarray(u, dtype=float)
     return gain * uu + offset * np.sign(uu)
 
@@ -416,6 +444,11 @@ def math_function(u: Any, function: str = "square", exponent: float | None = Non
         For an unknown function name, a missing exponent, or (for a fractional power) a
         negative input, whose real power does not exist; the message says where.
     """
+    if u.__class__ is float:   # the ODE hot path: the exactly rounded ones without numpy
+        if function == "square":
+            return u * u
+        if function == "sqrt" and u >= 0.0:
+            return math.sqrt(u)
     uu = np.asarray(u, dtype=float)
     if function == "pow":
         if exponent is None:

@@ -18,7 +18,7 @@ from typing import Any, Callable
 import numpy as np
 import sympy as sp
 
-from .symbolic import StateModel
+from .symbolic import StateModel, _plain_input
 
 __all__ = ["fast_rhs"]
 
@@ -73,6 +73,12 @@ def fast_rhs(model: StateModel, u: Callable[..., Any] | None = None, *,
     if n_in == 0:
         return lambda t, x: array(F(t, *x.tolist()), dtype=float)
     inp = u if feedback else (lambda t, x: u(t))
+    # An input that is a float subclass (a ch6.params.Value) goes in as a plain float.
     if n_in == 1:
-        return lambda t, x: array(F(t, *x.tolist(), inp(t, x)), dtype=float)
-    return lambda t, x: array(F(t, *x.tolist(), *inp(t, x)), dtype=float)
+        def f1(t, x):
+            v = inp(t, x)
+            if v.__class__ is not float and isinstance(v, float):
+                v = float(v)
+            return array(F(t, *x.tolist(), v), dtype=float)
+        return f1
+    return lambda t, x: array(F(t, *x.tolist(), *map(_plain_input, inp(t, x))), dtype=float)

@@ -22,7 +22,13 @@ from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
 import numpy as np
-from scipy import signal
+
+
+def _signal():
+    """scipy.signal, imported when first needed (it takes about a second to import, and
+    most pages use only the state-space helpers)."""
+    from scipy import signal
+    return signal
 
 __all__ = ["StateSpace", "lsim", "fit_sinusoid", "HOLDS"]
 
@@ -88,7 +94,7 @@ class StateSpace:
         if num.size > den.size:
             raise ValueError("improper transfer function: the numerator degree exceeds the "
                              "denominator's")
-        return cls(*signal.tf2ss(num, den))
+        return cls(*_signal().tf2ss(num, den))
 
     @property
     def n_states(self) -> int:
@@ -98,9 +104,9 @@ class StateSpace:
     def n_inputs(self) -> int:
         return self.B.shape[1]
 
-    def to_scipy(self) -> signal.StateSpace:
+    def to_scipy(self) -> Any:
         """The same model as a :class:`scipy.signal.StateSpace`."""
-        return signal.StateSpace(self.A, self.B, self.C, self.D)
+        return _signal().StateSpace(self.A, self.B, self.C, self.D)
 
     def output(self, x: np.ndarray, u: Any) -> np.ndarray:
         """``C x + D u``. ``x`` may be one state (n,) or a trajectory (n, N), and ``u``
@@ -191,7 +197,7 @@ def lsim(sys: Any, u: Any, t: Any, x0: Any = None, *, hold: str | None = None
                          f'got {hold!r}')
     if isinstance(sys, StateSpace):
         model = sys.to_scipy()
-    elif isinstance(sys, signal.lti):
+    elif isinstance(sys, _signal().lti):
         model = sys
     elif isinstance(sys, tuple) and len(sys) == 2:
         model = StateSpace.from_tf(*sys).to_scipy()
@@ -224,7 +230,7 @@ def lsim(sys: Any, u: Any, t: Any, x0: Any = None, *, hold: str | None = None
     if x0 is not None and not np.isfinite(np.asarray(x0, dtype=float)).all():
         raise ValueError(f"x0 must be finite, got {x0!r}")
     with np.errstate(over="ignore", invalid="ignore"):
-        tout, y, x = signal.lsim(model, u, t, X0=x0, interp=(hold == "foh"))
+        tout, y, x = _signal().lsim(model, u, t, X0=x0, interp=(hold == "foh"))
     if not (np.isfinite(y).all() and np.isfinite(x).all()):
         poles = np.linalg.eigvals(np.atleast_2d(model.A)) if np.size(model.A) else np.array([])
         unstable = poles[poles.real > 0]

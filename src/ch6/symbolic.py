@@ -26,6 +26,12 @@ from .units import parse as parse_unit
 __all__ = ["StateModel", "state_model", "transfer_function", "equilibrium", "UnitCheck"]
 
 
+def _plain_input(v: Any) -> Any:
+    """An input value for a lambdified right-hand side: a float subclass (a
+    ``ch6.params.Value``) as a plain float, anything else as it is."""
+    return float(v) if v.__class__ is not float and isinstance(v, float) else v
+
+
 def _dotted(x: sp.Symbol) -> str:
     """LaTeX of the time derivative of a state symbol: the dot goes on the base letter
     (``\\dot{E}_{\\mathrm{lost}}``, not a dot over the whole subscripted name)."""
@@ -202,9 +208,17 @@ class StateModel:
         if n_in == 0:
             return lambda t, x: np.array(F(t, *x.tolist()), dtype=float)
         inp = u if feedback else (lambda t, x: u(t))
+        # An input that is a float subclass (a ch6.params.Value from a page's parameters)
+        # goes in as a plain float: Value arithmetic inside F costs ~1 us per operation.
         if n_in == 1:
-            return lambda t, x: np.array(F(t, *x.tolist(), inp(t, x)), dtype=float)
-        return lambda t, x: np.array(F(t, *x.tolist(), *inp(t, x)), dtype=float)
+            def f1(t, x):
+                v = inp(t, x)
+                if v.__class__ is not float and isinstance(v, float):
+                    v = float(v)
+                return np.array(F(t, *x.tolist(), v), dtype=float)
+            return f1
+        return lambda t, x: np.array(F(t, *x.tolist(), *map(_plain_input, inp(t, x))),
+                                     dtype=float)
 
     def jacobian(self, u: Callable[..., Any] | None = None
                  ) -> Callable[[float, np.ndarray], np.ndarray]:

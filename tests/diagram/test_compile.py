@@ -57,3 +57,36 @@ def test_subsystems_are_flattened():
     assert sim.rhs(0.0, [0.0]).tolist() == [3.0]
     assert d.block_types == {"Constant", "Subsystem", "Integrator", "Inport", "Gain", "Outport"}
     assert "flow rate" in str(d) and d.describe()["subsystems"]["sub"]["title"] == "flow rate"
+
+
+def _point_by_point(sim, block, t, y):
+    key = sim._inputs[block][0] if sim._blocks[block].n_out == 0 else (block, 1)
+    return np.array([sim._evaluate(float(tk), y[:, k])[key] for k, tk in enumerate(t)]).T
+
+
+def test_signal_along_a_run_is_the_point_by_point_evaluation(mass_spring_damper):
+    """signal() evaluates the blocks once with whole arrays; the result is the
+    point-by-point one, a Step edge on a sample included."""
+    d = mass_spring_damper()
+    d.add("edge", "Step", step_time=0.5, final_value=2.0).add("both", "Sum", signs="++")
+    d.connect("sum", "both:1").connect("edge", "both:2")
+    sim = d.compile(states=["x", "v"])
+    t = np.linspace(0.0, 1.0, 41)                       # 0.5 is a sample
+    y = np.vstack([np.sin(3 * t), np.cos(2 * t)])
+    assert sim._signal_vectorised(("both", 1), t, y) is not None   # the fast path ran
+    for block in ("sum", "both", "k_in"):
+        assert np.array_equal(sim.signal(block, t, y), _point_by_point(sim, block, t, y))
+
+
+def test_signal_falls_back_to_points_where_a_block_takes_only_scalars():
+    """A State-Space block with a direct feedthrough multiplies D by one input sample:
+    with whole arrays that fails, and signal() evaluates point by point instead."""
+    d = Diagram().add("u", "Sine Wave", amplitude=1.0, frequency=2.0)
+    d.add("ss", "State-Space", A=[[-1.0]], B=[[1.0]], C=[[1.0]], D=[[0.5]])
+    d.add("scope", "Scope").connect("u", "ss").connect("ss", "scope")
+    sim = d.compile()
+    t = np.linspace(0.0, 2.0, 9)
+    y = np.exp(-t)[None, :]
+    assert sim._signal_vectorised(("ss", 1), t, y) is None
+    assert np.allclose(sim.signal("scope", t, y), np.exp(-t) + 0.5 * np.sin(2 * t),
+                       rtol=1e-15, atol=0)

@@ -233,8 +233,35 @@ class CompiledDiagram:
         key = self._inputs[block][port - 1] if sink else (block, port)
         ts = np.atleast_1d(np.asarray(t, dtype=float))
         ys = np.asarray(y, dtype=float).reshape(self.n_states, ts.size)
+        fast = self._signal_vectorised(key, ts, ys)
+        if fast is not None:
+            return fast
         vals = [self._evaluate(float(tk), ys[:, k])[key] for k, tk in enumerate(ts)]
         return np.array(vals, dtype=float).T
+
+    def _signal_vectorised(self, key: Port, ts: np.ndarray, ys: np.ndarray
+                           ) -> np.ndarray | None:
+        """The signal ``key`` along a run in one pass over the blocks with whole arrays
+        (the blocks are numpy-vectorised), or None where that does not work: a block
+        that takes only scalars, or a result that differs from the point-by-point
+        evaluation at the first, middle and last sample (checked every time)."""
+        n = ts.size
+        if n < 4:
+            return None
+        try:
+            with np.errstate(all="ignore"):
+                v = np.asarray(self._evaluate(ts, ys)[key], dtype=float)
+            v = np.broadcast_to(v, v.shape[:-1] + (n,) if v.ndim else (n,))
+        except (TypeError, ValueError, IndexError, DiagramError):
+            return None
+        for k in (0, n // 2, n - 1):
+            ref = np.asarray(self._evaluate(float(ts[k]), ys[:, k])[key], dtype=float)
+            got = v[..., k]
+            if ref.shape != got.shape or not np.array_equal(ref, got):
+                if not (ref.shape == got.shape
+                        and np.allclose(got, ref, rtol=4 * np.finfo(float).eps, atol=0)):
+                    return None
+        return np.array(v, dtype=float)
 
     def max_difference(self, f: Callable[[float, np.ndarray], Any],
                        samples: Iterable[tuple[float, Any]]) -> float:
