@@ -168,7 +168,10 @@ def test_nfev_njev_nlu_count_the_work_done(case, mode, exact_jacobian):
         assert sol.nfev == 1 + stages * steps + failed
         assert sol.njev == 0 and sol.nlu == 0
         return
-    assert sol.nlu == inverse.call_count
+    # nlu counts the matrices inverted: ODE14X inverts its p matrices in one stacked call
+    inverted = sum(np.shape(c.args[0])[0] if np.ndim(c.args[0]) == 3 else 1
+                   for c in inverse.call_args_list)
+    assert sol.nlu == inverted
     if extra:
         assert sol.njev == jac.calls
     p = kw.get("extrapolation_order", 4) if method is ODE14X else 1

@@ -203,6 +203,28 @@ class ImplicitFixedStepSolver(FixedStepSolver):
             f"h times an eigenvalue of the Jacobian is (close to) 1, the pole of backward "
             f"Euler's R(z) = 1/(1 - z); choose another dt")
 
+    def _inverses(self, hs: list[float], J: np.ndarray) -> list[np.ndarray]:
+        """``(I - h J)^-1`` for every ``h`` of ``hs`` in one batched call (the same
+        numbers as :meth:`_inverse` one by one: LAPACK inverts each matrix of the stack
+        alone), with the same singularity check; a failure is reported by
+        :meth:`_inverse` for the first ``h`` that fails."""
+        M = self._eye - np.asarray(hs)[:, None, None] * J
+        try:
+            Minv = np.linalg.inv(M)
+        except np.linalg.LinAlgError:
+            Minv = None
+        if Minv is not None and np.isfinite(Minv).all():
+            A = np.abs(M)
+            r = 1.0 / A.max(axis=2)
+            Ar = A * r[:, :, None]
+            c = 1.0 / Ar.max(axis=1)
+            cond = ((Ar * c[:, None, :]).sum(axis=1).max(axis=1)
+                    * (np.abs(Minv) / c[:, :, None] / r[:, None, :]).sum(axis=1).max(axis=1))
+            if np.all(cond <= _SINGULAR):
+                self.nlu += len(hs)
+                return list(Minv)
+        return [self._inverse(h, J) for h in hs]      # raises for the singular one
+
     # -- Newton's method ---------------------------------------------------------------
 
     def _solve_implicit(self, t_end: float, y_start: np.ndarray, h: float,
@@ -428,9 +450,10 @@ class ODE14X(ImplicitFixedStepSolver):
         y = self.y
         J = self._jacobian(t, y, self.f, h)
         rows: list[list[np.ndarray]] = []
+        Minvs = self._inverses([h / j for j in range(1, self.order + 1)], J)
         for j in range(1, self.order + 1):
             hj = h / j
-            Minv = self._inverse(hj, J)
+            Minv = Minvs[j - 1]
             Y = y
             for i in range(1, j + 1):
                 ti = LeftLimit(t_new) if i == j else t + i * hj
