@@ -6,6 +6,8 @@ parts:
     chapters:
       - file: book/generated/get-the-code
       - file: book/solvers
+      - file: book/stiffness
+      - file: book/stiffness_627
   - caption: Problems
     chapters:
       - file: book/problems/p6_01_disk_viscous_friction

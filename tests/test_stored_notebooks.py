@@ -345,7 +345,7 @@ def test_glue_precision_check_can_fail(tmp_path):
 #: Cells whose outputs nbval does not compare (tag ``nbval-ignore-output``), each with the
 #: reason. Nothing else may be left out: print what holds on every machine instead.
 MEASURED_ON_ONE_MACHINE = {
-    ("solvers.ipynb", 'ADAPTIVE = ("Radau", "BDF", "LSODA")'):
+    ("stiffness_627.ipynb", 'ADAPTIVE = ("Radau", "BDF", "LSODA")'):
         "the steps, calls and errors of scipy's adaptive solvers branch on round-off",
 }
 

@@ -5,7 +5,7 @@ At every HTML build the book's extension ``ch6_book`` writes, into the built sit
 
 * the ``ch6`` package as a wheel, built from this checkout (``pip wheel --no-deps``);
 * every notebook of the book in one zip, in the folders the book has (``problems/``,
-  ``solvers.ipynb``), so the links between pages still work;
+  ``solvers.ipynb`` and its two pages on stiffness), so the links between pages still work;
 * the pinned environment, ``requirements/constraints.txt``, as ``ch6-constraints.txt``;
 * the source of the whole project (package, notebooks, tests, tools, Makefile) in one zip,
   ``ch6-source-VERSION.zip``: the files git tracks, as they are in the tree the book is
