@@ -134,7 +134,8 @@ def test_recover_parameters_table_lists_every_parameter_entry():
     lines = text.splitlines()
     assert len(lines) == 2 + 10                          # header, rule, 10 non-constant entries
     assert max(map(len, lines)) <= 88
-    assert "A[4,2]  b_1/m_2" in text and " NO" not in text
+    assert "A[4,2]  $b_1 / m_2$" in text and " NO" not in text    # typeset in the book
+    assert "$(- b_1 - b_2) / m_2$" in text                       # no \\left( in it
     assert "0.0588235" in text                           # one digit more than printed
     assert len(str(r.table(constants=True)).splitlines()) == 2 + 16 + 8
 

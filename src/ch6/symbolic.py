@@ -14,6 +14,7 @@ The chain a notebook follows is the textbook's:
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
@@ -613,7 +614,7 @@ class Recovery:
             half = e.half_unit
             decimals = max(0, -int(sp.floor(sp.log(2 * half, 10)))) + 1
             diff = e.recomputed - _printed_value(e.printed)[0]
-            rows.append([e.name, str(e.expression), e.printed,
+            rows.append([e.name, _inline_latex(e.expression), e.printed,
                          f"{float(e.recomputed):.{decimals}f}",
                          "0" if diff == 0 else f"{float(diff):.1e}", f"±{float(half):.0e}",
                          "solve" if e.solved else "check", "yes" if e.agrees else "NO"])
@@ -637,6 +638,13 @@ class Recovery:
             raise ValueError(f"values has no entry for {missing}; give every unknown a value")
         return {s: sp.nsimplify(values[s], rational=True) if isinstance(values[s], float)
                 else sp.sympify(values[s]) for s in self.unknowns}
+
+
+def _inline_latex(expr: Any) -> str:
+    """``expr`` as inline math for a table cell (``$(- k_1 - k_2) / m_1$``): the book
+    typesets it, and the plain text stays readable (no ``\\frac``, ``\\left(`` or ``_{1}``)."""
+    tex = sp.latex(expr, fold_short_frac=True).replace("\\left(", "(").replace("\\right)", ")")
+    return "$" + re.sub(r"_\{(\w)\}", r"_\1", tex) + "$"
 
 
 def recover_parameters(symbolic: Any, printed: Any, unknowns: Sequence[sp.Symbol], *,
