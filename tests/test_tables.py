@@ -24,6 +24,21 @@ def test_math_becomes_mathjax_and_text_is_escaped():
     assert t.align == "l"
 
 
+def test_code_in_backticks_is_set_as_code_in_html_and_latex():
+    cell = "RK45, no `max_step` & $x_1$ (`a<b`)"
+    assert html_cell(cell) == ("RK45, no <code>max_step</code> &amp; \\(x_1\\) "
+                               "(<code>a&lt;b</code>)")
+    assert latex_cell(cell) == r"RK45, no \texttt{max\_step} \& $x_1$ (\texttt{a<b})"
+    assert latex_cell("a ` alone") == r"a ` alone"               # no pair: left as text
+    claims = Claims("6.0")
+    claims.fact("`n_on` steps", holds=True, evidence="ok", source="built-in",
+                rests_on="`Fa(1:51) = 8`")
+    page, tex = claims._repr_html_(), claims._repr_latex_()
+    assert "<code>n_on</code> steps" in page and "built-in (<code>Fa(1:51) = 8</code>)" in page
+    assert r"\texttt{n\_on} steps" in tex and "`" not in tex
+    assert "`n_on` steps" in str(claims)                            # the text keeps them
+
+
 def test_numbers_are_refused_so_formats_stay_fixed():
     with pytest.raises(TypeError, match="fixed precision"):
         Table(["x"], [[0.1]])

@@ -8,7 +8,7 @@ compares the plain text, so every cell must be formatted at a fixed precision by
 notebook.
 
 Cells may hold inline math as ``$...$``; it is typeset in the book and in the PDF, and
-the text around it is escaped. ``latex_table`` is shared with the parameter and
+the text around it is escaped. A code name in backticks (```max_step```) is set as code. ``latex_table`` is shared with the parameter and
 claims tables; its output starts with ``LATEX_TABLE_MARK``, by which the book's
 extension (``book/_ext/ch6_book.py``) passes it to LaTeX as it is rather than as math.
 """
@@ -24,14 +24,22 @@ from ._text import text_table
 __all__ = ["Table", "html_cell", "latex_cell", "latex_escape", "latex_table", "LATEX_TABLE_MARK"]
 
 _MATH = re.compile(r"\$([^$]+)\$")
+_CODE = re.compile(r"`([^`]+)`")
+
+
+def _html_text(text: str) -> str:
+    """Text outside math as HTML: escaped, a name in backticks as ``<code>``."""
+    return "".join(html.escape(part) if i % 2 == 0 else f"<code>{html.escape(part)}</code>"
+                   for i, part in enumerate(_CODE.split(text)))
 
 
 def html_cell(text: str) -> str:
-    """Escape ``text`` for HTML, turning ``$...$`` into MathJax inline math ``\\(...\\)``."""
+    """Escape ``text`` for HTML, turning ``$...$`` into MathJax inline math ``\\(...\\)``
+    and a code name in backticks (```max_step```) into ``<code>``."""
     parts = _MATH.split(str(text))
     out = []
     for i, part in enumerate(parts):
-        out.append(html.escape(part) if i % 2 == 0 else f"\\({html.escape(part)}\\)")
+        out.append(_html_text(part) if i % 2 == 0 else f"\\({html.escape(part)}\\)")
     return "".join(out)
 
 
@@ -50,10 +58,17 @@ def latex_escape(text: str) -> str:
     return _LATEX_SPECIAL_RE.sub(lambda m: _LATEX_SPECIAL[m.group(0)], str(text))
 
 
+def _latex_text(text: str) -> str:
+    """Text outside math as LaTeX: escaped, a name in backticks as ``\\texttt``."""
+    return "".join(latex_escape(part) if i % 2 == 0 else rf"\texttt{{{latex_escape(part)}}}"
+                   for i, part in enumerate(_CODE.split(text)))
+
+
 def latex_cell(text: str) -> str:
-    """A cell as LaTeX: ``$...$`` kept as inline math, the text around it escaped."""
+    """A cell as LaTeX: ``$...$`` kept as inline math, a code name in backticks as
+    ``\\texttt``, the text around them escaped."""
     parts = _MATH.split(str(text))
-    return "".join(latex_escape(part) if i % 2 == 0 else f"${part}$"
+    return "".join(_latex_text(part) if i % 2 == 0 else f"${part}$"
                    for i, part in enumerate(parts))
 
 
