@@ -8,9 +8,10 @@ compares the plain text, so every cell must be formatted at a fixed precision by
 notebook.
 
 Cells may hold inline math as ``$...$``; it is typeset in the book and in the PDF, and
-the text around it is escaped. A code name in backticks (```max_step```) is set as code. ``latex_table`` is shared with the parameter and
-claims tables; its output starts with ``LATEX_TABLE_MARK``, by which the book's
-extension (``book/_ext/ch6_book.py``) passes it to LaTeX as it is rather than as math.
+the text around it is escaped; a code name in backticks (```max_step```) is set as code.
+``latex_table`` is shared with the parameter and claims tables; its output starts with
+``LATEX_TABLE_MARK``, by which the book's extension (``book/_ext/ch6_book.py``) passes it
+to LaTeX as it is rather than as math.
 """
 
 from __future__ import annotations
