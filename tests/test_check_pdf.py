@@ -231,3 +231,26 @@ def test_a_hyphenated_identifier_fails(book: Path, monkeypatch: pytest.MonkeyPat
     assert check_pdf.identifiers("\\sphinxcode{\\sphinxupquote{xlabel}} and figure "
                                  "\\sphinxcode{\\sphinxupquote{figure}}") == {
         "xlabel", "MATLAB", "Simulink"}
+
+
+_HEADER_TEX = ("\\begin{longtable}{\\Y{0.1}\\Y{0.9}}\n\\sphinxtoprule\n\\sphinxstyletheadfamily \n"
+               "\\sphinxAtStartPar\nproblem\n&\\sphinxstyletheadfamily \n\\sphinxAtStartPar\n"
+               "claim\n&\\sphinxstyletheadfamily \n\\sphinxAtStartPar\nbuilt\\sphinxhyphen{}in\n"
+               "\\\\\n\\sphinxmidrule\n\\endfirsthead\n")
+
+
+def test_a_hyphenated_table_header_fails(book: Path, tmp_path: Path,
+                                         monkeypatch: pytest.MonkeyPatch,
+                                         capsys: pytest.CaptureFixture) -> None:
+    assert check_pdf.table_headers(_HEADER_TEX) == [["problem", "claim", "built-in"]]
+    text = "\nTable 1\nprob-\nlem\nclaim built-\nin\n6.1 the energy text\n"
+    assert check_pdf.check(_good_build(book, monkeypatch, tex=_HEADER_TEX, text=text),
+                           None) == 1
+    assert ("1 table header(s) hyphenated: prob-lem (header problem | claim | built-in)"
+            in capsys.readouterr().out)
+    # the header's own hyphen, and the same word hyphenated in prose, are not failures
+    prose = "\nproblem claim built-\nin\n" + "the text of the page " * 10 + "prob-\nlem\n"
+    assert check_pdf.check(_good_build(tmp_path / "b", monkeypatch, tex=_HEADER_TEX,
+                                       text=prose),
+                           None) == 0
+    assert "0 hyphenated headers" in capsys.readouterr().out

@@ -19,6 +19,8 @@ Usage: python tools/check_pdf.py [--latex _build/latex] [--html _build/html]
   reference;
 * no identifier is hyphenated: no name that the book prints as code, nor MATLAB or
   Simulink, is broken over two lines with a hyphen ("xla-" / "bel");
+* no table header is hyphenated: no word of a table's header row is broken over two
+  lines beside the other headers of its row ("prob-" / "lem" in the claims index);
 * it prints the page count, and copies the PDF into the HTML book (under
   ``_downloads/ch6/``), where the "Get the code" page links it.
 
@@ -168,6 +170,44 @@ def hyphenated_identifiers(text: str, names: set[str]) -> list[str]:
     return list(dict.fromkeys(found))
 
 
+_HEAD_ROW = re.compile(r"\\sphinxtoprule(.*?)\\sphinxmidrule", re.S)
+_HEAD_MARKUP = re.compile(r"\\(?:sphinxstyletheadfamily|sphinxAtStartPar)\b")
+
+
+def table_headers(tex: str) -> list[list[str]]:
+    """The header rows of the LaTeX document's tables (each row once), as the texts of
+    their cells: ``["problem", "claim", ...]``."""
+    rows = []
+    for m in _HEAD_ROW.finditer(tex):
+        body = _HEAD_MARKUP.sub(" ", m.group(1)).strip()
+        body = re.sub(r"\\\\\s*$", "", body)
+        body = re.sub(r"\\sphinxhyphen\{\}", "-", body)
+        body = re.sub(r"\\sphinx(?:code|upquote)\{", "", body).replace("}", "")
+        cells = [" ".join(c.split()) for c in re.split(r"(?<!\\)&", body)]
+        if cells not in rows:
+            rows.append(cells)
+    return rows
+
+
+def hyphenated_headers(text: str, rows: list[list[str]]) -> list[str]:
+    """Header words broken at a line's end with a hyphen ("prob-" / "lem"), in the text
+    in reading order (``pdftotext -raw``): a break of a word of a header row that has two
+    other cells of that row within 100 characters (their own line breaks undone) (so a word of the prose, hyphenated
+    where prose may be, is not one). A break at the header's own hyphen ("built-in") is
+    not one either."""
+    found = []
+    for m in _BROKEN.finditer(text):
+        whole, written = m.group(1) + m.group(2), f"{m.group(1)}-{m.group(2)}"
+        near = _words(text[max(0, m.start() - 100):m.end() + 100])
+        for row in rows:
+            words = {w for cell in row for w in re.findall(r"[A-Za-z]+", cell)}
+            others = [c for c in row if c and whole not in c and c in near]
+            if whole in words and len(others) >= 2 and not any(written in c for c in row):
+                found.append(f"{written} (header {' | '.join(row)})")
+                break
+    return list(dict.fromkeys(found))
+
+
 def _words(text: str) -> str:
     return re.sub(r"\s+", " ", text.replace("\u00ad", "").replace("-\n", "-"))
 
@@ -239,6 +279,9 @@ def check(latex: Path, html: Path | None) -> int:
     if hyphenated:
         failures.append(f"{len(hyphenated)} identifier(s) hyphenated: "
                         + "; ".join(hyphenated[:8]))
+    headers = hyphenated_headers(reading, table_headers(tex))
+    if headers:
+        failures.append(f"{len(headers)} table header(s) hyphenated: " + "; ".join(headers[:8]))
     tables = sum(tex.count(f"\\begin{{{env}}}")
                  for env in ("longtable", "xltabular", "tabulary", "tabular"))
     equations = tex.count("\\begin{equation") + tex.count("\\begin{align")
@@ -247,7 +290,7 @@ def check(latex: Path, html: Path | None) -> int:
           f"{graphics} graphics ({figures} figure outputs), "
           f"{tables} tables ({len(verbatim)} printed as code), {equations} display "
           f"equations, {unresolved} '??', {len(undefined)} undefined references, "
-          f"{len(hyphenated)} hyphenated identifiers, "
+          f"{len(hyphenated)} hyphenated identifiers, {len(headers)} hyphenated headers, "
           f"{len(over)} overfull boxes (widest {max([0.0] + [o[0] for o in over]):.1f} pt)")
     if failures:
         for f in failures:

@@ -63,6 +63,9 @@ PREAMBLE = r"""
 % Tables of the generated pages (tabulary): no column squeezed below its natural width
 % or 48 pt, so short headers ("problem") and names ("xlabel") are not broken or clipped.
 \setlength{\tymin}{48pt}
+% A table's header is never hyphenated ("prob-lem"): a header line breaks only at its
+% spaces (the columns of the generated pages are as wide as their headers' words).
+\protected\def\sphinxstyletheadfamily{\sffamily\hyphenpenalty=10000 \exhyphenpenalty=10000 }
 % The table of contents is "Contents" (Sphinx names it after the first toctree caption).
 \addto\captionsenglish{\renewcommand{\contentsname}{Contents}}
 """

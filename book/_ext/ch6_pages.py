@@ -432,7 +432,10 @@ def md_cell(text: str) -> str:
 
 def _latex_columns(*fractions: float) -> str:
     """Column widths of the next table in the PDF (fractions of the line width), so a
-    long, wide table wraps its cells instead of running off the page. HTML ignores it."""
+    long, wide table wraps its cells instead of running off the page. HTML ignores it.
+    A column is at least as wide as its header's longest word (its headers are never
+    hyphenated, ``ch6_latex.PREAMBLE``): at the PDF's 10-pt sans serif and 470-pt line,
+    about (width of the word + 12 pt) / 470 ("problem" 0.101, "tolerance" 0.111)."""
     return ("```{tabularcolumns} " + "".join(f"\\Y{{{f:g}}}" for f in fractions)
             + "\n```\n\n")
 
@@ -489,7 +492,7 @@ def claims_page(problems: list[Problem]) -> str:
             "in its computed column.\n\n"
             f"**{n} claims in {len(problems)} problems, all hold: "
             f"{source_summary(every)}.**\n\n"
-            + _latex_columns(0.075, 0.23, 0.13, 0.11, 0.27, 0.11, 0.075)
+            + _latex_columns(0.105, 0.22, 0.12, 0.11, 0.25, 0.115, 0.08)
             + _table(["problem", "claim", "source", "stated", "computed", "tolerance",
                       "result"], rows)
             + "\n")
@@ -650,7 +653,7 @@ def status_page(problems: list[Problem], timings: dict[str, float] | None,
             "{ref}`claims index <claims-index>`.\n\n"
             f"**{n_claims} claims: {source_summary(every)}.**\n\n"
             f"{tnote}\n\n"
-            + _latex_columns(0.06, 0.42, 0.08, 0.07, 0.08, 0.07, 0.11, 0.08)
+            + _latex_columns(0.105, 0.375, 0.08, 0.07, 0.095, 0.07, 0.11, 0.095)
             + _table(["problem", "system", "time (s)", "text", "built-in", "own",
                       "claims hold", "all hold"], rows, "llrrrrrc")
             + other_text
