@@ -492,7 +492,7 @@ def claims_page(problems: list[Problem]) -> str:
             "in its computed column.\n\n"
             f"**{n} claims in {len(problems)} problems, all hold: "
             f"{source_summary(every)}.**\n\n"
-            + _latex_columns(0.105, 0.22, 0.12, 0.11, 0.25, 0.115, 0.08)
+            + _latex_columns(0.105, 0.21, 0.13, 0.11, 0.25, 0.115, 0.08)
             + _table(["problem", "claim", "source", "stated", "computed", "tolerance",
                       "result"], rows)
             + "\n")
