@@ -192,9 +192,9 @@ def table_headers(tex: str) -> list[list[str]]:
 def hyphenated_headers(text: str, rows: list[list[str]]) -> list[str]:
     """Header words broken at a line's end with a hyphen ("prob-" / "lem"), in the text
     in reading order (``pdftotext -raw``): a break of a word of a header row that has two
-    other cells of that row within 100 characters (their own line breaks undone) (so a word of the prose, hyphenated
-    where prose may be, is not one). A break at the header's own hyphen ("built-in") is
-    not one either."""
+    other cells of that row within 100 characters, their own line breaks undone (so a
+    word of the prose, hyphenated where prose may be, is not one). A break at the
+    header's own hyphen ("built-in") is not one either."""
     found = []
     for m in _BROKEN.finditer(text):
         whole, written = m.group(1) + m.group(2), f"{m.group(1)}-{m.group(2)}"
