@@ -72,3 +72,17 @@ def test_bad_names_and_digits_are_refused():
         glue("two words", 1.0)
     with pytest.raises(ValueError, match="significant"):
         glued_value(1.0, significant=0)
+
+
+def test_glue_markdown_writes_what_the_md_role_reads(published):
+    from ch6.prose import glue_markdown
+
+    glue_markdown("blk", "Gain $1/m$")
+    (data, meta), = published
+    assert meta == {"scrapbook": {"name": "blk", "mime_prefix": GLUE_PREFIX}}
+    assert data == {GLUE_PREFIX + "text/markdown": "Gain $1/m$",
+                    GLUE_PREFIX + "text/plain": "Gain $1/m$"}
+    with pytest.raises(ValueError, match="letters, digits"):
+        glue_markdown("a b", "x")
+    with pytest.raises(TypeError, match="non-empty string"):
+        glue_markdown("blk", 3.0)

@@ -30,7 +30,8 @@ import math
 import numbers
 from typing import Any
 
-__all__ = ["glue", "GLUE_PREFIX", "SIGNIFICANT", "glued_text", "glued_value"]
+__all__ = ["glue", "glue_markdown", "GLUE_PREFIX", "SIGNIFICANT", "glued_text",
+           "glued_value"]
 
 #: The MIME prefix myst-nb gives an output glued with ``display=False``.
 GLUE_PREFIX = "application/papermill.record/"
@@ -98,3 +99,26 @@ def glue(name: str, value: Any, *, significant: int = SIGNIFICANT) -> None:
 
     display({GLUE_PREFIX + "text/plain": glued_text(value, significant)}, raw=True,
             metadata={"scrapbook": {"name": name, "mime_prefix": GLUE_PREFIX}})
+
+
+def glue_markdown(name: str, text: str) -> None:
+    """Store the Markdown ``text`` under ``name`` for ``{glue:md}`name:myst``` in the
+    prose or a figure caption (``:myst``, so that its ``$...$`` is typeset): a phrase
+    the code computes, such as what a caption says about a diagram's blocks
+    (:meth:`ch6.diagram.Diagram.words`).
+
+    The output has the form of myst-nb's ``glue(name, Markdown(text), display=False)``:
+    a ``text/markdown`` under its record prefix, and a ``text/plain`` that is the same
+    text (myst-nb's is the object's repr).
+    """
+    if not (isinstance(name, str) and name and name.replace("_", "").replace("-", "")
+            .isalnum()):
+        raise ValueError(f"glue name {name!r}: use letters, digits, '_' and '-' only "
+                         "(it is written in the prose as {glue:md}`name:myst`)")
+    if not isinstance(text, str) or not text.strip():
+        raise TypeError(f"glue_markdown({name!r}, ...): give the Markdown as a non-empty "
+                        f"string, not {text!r}")
+    from IPython.display import display
+
+    display({GLUE_PREFIX + "text/markdown": text, GLUE_PREFIX + "text/plain": text},
+            raw=True, metadata={"scrapbook": {"name": name, "mime_prefix": GLUE_PREFIX}})

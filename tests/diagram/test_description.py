@@ -77,3 +77,23 @@ def test_description_is_json_even_with_infinite_limits():
     d.add("int", "Integrator").connect("c", "sat").connect("sat", "int")
     text = json.dumps(d.describe(), allow_nan=False)
     assert '"upper_limit": "inf"' in text
+
+
+def test_words_name_a_block_as_the_book_does():
+    inner = Diagram("Chamber")
+    inner.add("u", "Inport", port=1).add("w", "Inport", port=2)
+    inner.add("Divide", "Product", inputs="*/").add("y", "Outport", port=1)
+    inner.connect("u", "Divide:1").connect("w", "Divide:2").connect("Divide", "y")
+    d = Diagram("Model")
+    d.add("viscous", "Gain", gain=2.0).add("inv_m", "Gain", gain=0.5, display_name="$1/m$")
+    d.add("Integrator1", "Integrator", initial_condition=0.0)
+    d.add("ratio", "Product", inputs="*/").add("Product", "Product", inputs="**")
+    d.add("Chamber1", "Subsystem", diagram=inner)
+    assert [d.words(n) for n in ("viscous", "inv_m", "Integrator1", "ratio", "Product",
+                                 "Chamber1/Divide")] == [
+        "Gain viscous", "Gain $1/m$", "Integrator1 block", "Divide ratio", "Product block",
+        "Divide block"]
+    with pytest.raises(DiagramError, match="no block 'b' in 'Model'; its blocks are viscous"):
+        d.words("b")
+    with pytest.raises(DiagramError, match="'viscous' is a Gain, not a Subsystem"):
+        d.words("viscous/x")

@@ -234,6 +234,30 @@ class Diagram(Model):
         return flat, wires
 
     # -- describing --------------------------------------------------------------------
+    def words(self, path: str) -> str:
+        """What the book calls the block ``path`` in a caption or the prose (Markdown):
+        its block type by Simulink's library name (:func:`library_name`) and the name
+        it is shown under, ``"Gain $1/m$"``, ``"Gain viscous"``, ``"Constant ambient"``,
+        or ``"Divide block"`` where that name is the library name. ``path`` is a block
+        of this diagram or, with ``/``, of a subsystem (``"Chamber1/Divide"``).
+
+        Glue it into a figure caption (:func:`ch6.prose.glue_markdown`), so the caption
+        names the diagram's blocks as the diagram has them."""
+        head, _, rest = path.partition("/")
+        if head not in self._blocks:
+            raise DiagramError(f"no block {head!r} in {self.title or 'the diagram'!r}; its "
+                               f"blocks are {', '.join(self._blocks)}")
+        b = self._blocks[head]
+        if rest:
+            if b.type != "Subsystem":
+                raise DiagramError(f"block {head!r} is a {b.type}, not a Subsystem: "
+                                   f"{path!r} names no block")
+            return b.params["diagram"].words(rest)
+        kind, shown = library_name(b), b.shown_name
+        if re.fullmatch(re.escape(kind) + r"\d*", shown):
+            return f"{shown} block"
+        return f"{kind} {shown}"
+
     def describe(self) -> dict:
         """A JSON-ready description: title, blocks (name, type, params), wires,
         subsystems."""
@@ -284,6 +308,15 @@ class Diagram(Model):
 
     def __repr__(self) -> str:
         return str(self)
+
+
+def library_name(block: Block) -> str:
+    """The name of ``block``'s type in Simulink's library: its type, but ``"Divide"``
+    for a Product that divides (inputs such as ``"*/"``: Simulink's Divide block is a
+    Product block with that setting, and is shown so)."""
+    if block.type == "Product" and "/" in str(block.params.get("inputs", "")):
+        return "Divide"
+    return block.type
 
 
 def _jsonable(v: Any) -> Any:
