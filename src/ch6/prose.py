@@ -105,7 +105,7 @@ def glue_markdown(name: str, text: str) -> None:
     """Store the Markdown ``text`` under ``name`` for ``{glue:md}`name:myst``` in the
     prose or a figure caption (``:myst``, so that its ``$...$`` is typeset): a phrase
     the code computes, such as what a caption says about a diagram's blocks
-    (:meth:`ch6.diagram.Diagram.words`).
+    (``ch6.diagram.Diagram.words``).
 
     The output has the form of myst-nb's ``glue(name, Markdown(text), display=False)``:
     a ``text/markdown`` under its record prefix, and a ``text/plain`` that is the same

@@ -236,12 +236,12 @@ class Diagram(Model):
     # -- describing --------------------------------------------------------------------
     def words(self, path: str) -> str:
         """What the book calls the block ``path`` in a caption or the prose (Markdown):
-        its block type by Simulink's library name (:func:`library_name`) and the name
+        its block type by Simulink's library name (``library_name``) and the name
         it is shown under, ``"Gain $1/m$"``, ``"Gain viscous"``, ``"Constant ambient"``,
         or ``"Divide block"`` where that name is the library name. ``path`` is a block
         of this diagram or, with ``/``, of a subsystem (``"Chamber1/Divide"``).
 
-        Glue it into a figure caption (:func:`ch6.prose.glue_markdown`), so the caption
+        Glue it into a figure caption (``ch6.prose.glue_markdown``), so the caption
         names the diagram's blocks as the diagram has them."""
         head, _, rest = path.partition("/")
         if head not in self._blocks:
