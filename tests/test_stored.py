@@ -77,5 +77,5 @@ def test_the_27_main_model_gets_the_books_layout():
     blocks = s.diagram._blocks
     assert blocks["Mechanics"].at is not None and blocks["Flow"].flip
     lay = s.diagram.layout()
-    assert lay.blocks["Chamber2"].y < lay.blocks["Chamber1"].y     # one row lower
-    assert lay.blocks["Flow"].y < lay.blocks["Chamber2"].y
+    # the chambers in two rows, the Flow rate subsystem between them (so Q crosses no wire)
+    assert lay.blocks["Chamber2"].y < lay.blocks["Flow"].y < lay.blocks["Chamber1"].y

@@ -481,8 +481,22 @@ def _norm(tex: str) -> str:
     return re.sub(r"\s+", "", tex or "")
 
 
+_GLUE_MD = re.compile(r"\{glue:md\}`(?P<key>[\w-]+)(?::\w+)?`")
+
+
+def glued_markdown(nb: dict) -> dict[str, str]:
+    """name -> the Markdown glued in a notebook (``ch6.prose.glue_markdown``)."""
+    found = {}
+    for _, out in nc._outputs(nb):
+        meta = (out.get("metadata") or {}).get("scrapbook")
+        if meta and meta["mime_prefix"] + "text/markdown" in out.get("data", {}):
+            found[meta["name"]] = nc._text(out["data"][meta["mime_prefix"] + "text/markdown"])
+    return found
+
+
 def caption_block_problems(path: Path) -> list[str]:
-    """What a diagram's caption says about its blocks that the stored diagram lacks:
+    """What a diagram's caption says about its blocks that the stored diagram lacks
+    (with the Markdown it glues, ``{glue:md}``, put in, so a glued phrase is checked too):
     a block type (a Simulink name such as "Math Function", or a plural "Integrators")
     with no block of that type; a block type followed by a name ("Gain b", "Gain $b$")
     that no block of that type has (its name, or the TeX of its shown name); a block
@@ -491,6 +505,7 @@ def caption_block_problems(path: Path) -> list[str]:
     from ch6.diagram.blocktypes import BLOCK_TYPES
 
     nb = json.loads(path.read_text(encoding="utf-8"))
+    glued = glued_markdown(nb)
     problems = []
     for cell in nb["cells"]:
         caption = cell.get("metadata", {}).get("mystnb", {}).get("figure", {}).get("caption")
@@ -500,6 +515,10 @@ def caption_block_problems(path: Path) -> list[str]:
             continue
         blocks = _diagram_blocks(descs[0])
         where = f"{path.name} {cell['id']}"
+        for key in [m["key"] for m in _GLUE_MD.finditer(caption) if m["key"] not in glued]:
+            problems.append(f"{where}: the caption glues {key!r}, which the notebook does "
+                            f"not glue as Markdown (ch6.prose.glue_markdown)")
+        caption = _GLUE_MD.sub(lambda m: glued.get(m["key"], ""), caption)
         text = caption  # each match is blanked out, so "Transfer Fcn" is not also "Fcn"
         for kind in sorted(set(BLOCK_TYPES) | set(LIBRARY_NAMES), key=len, reverse=True):
             of_kind = [b for b in blocks if b["type"] == kind] if kind in BLOCK_TYPES else \
@@ -541,18 +560,29 @@ def test_the_caption_check_can_fail(tmp_path):
     path = ROOT / "book" / "problems" / "p6_27_hydraulic_damper_compressible.ipynb"
     nb = json.loads(path.read_text(encoding="utf-8"))
     assert not caption_block_problems(path)
-    figures = {c["id"]: c["metadata"]["mystnb"]["figure"] for c in nb["cells"]
-               if "caption" in c.get("metadata", {}).get("mystnb", {}).get("figure", {})}
-    for cid, old, new, says in [
-            ("cell-16", "a Divide block", "a Product block", "shows it as Divide"),
-            ("cell-15", "a Gain $2/\\rho$", "a Gain $2\\rho$", "none of the diagram's Gain"),
-            ("cell-15", "a Product and", "a Saturation and", "names a Saturation block"),
-            ("cell-17", "Gain $1/m$", "Gain m", "not the name of a Gain block")]:
+    glued = glued_markdown(nb)
+    assert glued["words_divide"] == "Divide block"     # what the caption of cell-16 glues
+    for where, old, new, says in [
+            ("words_divide", "Divide block", "Product block", "shows it as Divide"),
+            ("words_two_over_rho", "Gain $2/\\rho$", "Gain $2\\rho$",
+             "none of the diagram's Gain"),
+            ("cell-15", "a `sqrt` Math Function", "a `sqrt` Saturation",
+             "names a Saturation block"),
+            ("words_inv_m", "Gain $1/m$", "Gain m", "not the name of a Gain block"),
+            ("cell-17", "{glue:md}`words_inv_m:myst`", "{glue:md}`words_1_m:myst`",
+             "glues 'words_1_m', which the notebook does not glue")]:
         broken = copy.deepcopy(nb)
-        cell = next(c for c in broken["cells"] if c["id"] == cid)
-        figure = cell["metadata"]["mystnb"]["figure"]
-        assert old in figures[cid]["caption"], (cid, old)
-        figure["caption"] = figure["caption"].replace(old, new)
+        if where.startswith("cell-"):       # the caption's own words
+            cell = next(c for c in broken["cells"] if c["id"] == where)
+            figure = cell["metadata"]["mystnb"]["figure"]
+            assert old in figure["caption"], (where, old)
+            figure["caption"] = figure["caption"].replace(old, new)
+        else:                               # the words a cell glues into its caption
+            out = next(o for c in broken["cells"] for o in c.get("outputs", [])
+                       if o.get("metadata", {}).get("scrapbook", {}).get("name") == where)
+            key = next(k for k in out["data"] if k.endswith("text/markdown"))
+            assert out["data"][key] == old, (where, out["data"][key])
+            out["data"][key] = new
         copy_path = tmp_path / path.name
         copy_path.write_text(json.dumps(broken), encoding="utf-8")
         found = caption_block_problems(copy_path)
