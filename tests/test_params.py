@@ -26,3 +26,20 @@ def test_whole_numbers_are_shown_in_full_others_to_six_digits():
     P.add("x", 0.23809523809, "H", "derived")
     P.add("top", float("inf"), "m", "assumed")
     assert [p.value_text() for p in P] == ["14675760", "0.238095", "inf"]
+
+
+def test_matrix_of_keeps_each_entrys_expression():
+    import sympy as sp
+    from ch6.params import matrix_of
+    P = Parameters("m")
+    P.add("m1", 2.0, "kg", "assumed")
+    P.add("k", 8.0, "N/m", "assumed")
+    P.add("b", 1.0, "N·s/m", "assumed")
+    m1, k, b = sp.symbols("m_1 k b", positive=True)
+    A = matrix_of(sp.Matrix([[0, 1], [-k / m1, -b / m1]]), {m1: P.m1, k: P.k, b: P.b})
+    assert A == [[0.0, 1.0], [-4.0, -0.5]]
+    assert [type(x).__name__ for x in A[1]] == ["Value", "Value"]
+    assert [A[1][0].expr, A[1][1].expr] == ["-k/m1", "-b/m1"]
+    assert type(A[0][0]) is float
+    with pytest.raises(ValueError, match=r"entry \(1, 1\) = k has no value for k"):
+        matrix_of(sp.Matrix([[k]]), {m1: P.m1})

@@ -27,7 +27,7 @@ import sympy as sp
 from ._text import text_table
 from .units import Unit, UnitError, dimension_of, parse
 
-__all__ = ["Parameter", "Parameters", "PROVENANCES", "Value", "evaluate"]
+__all__ = ["Parameter", "Parameters", "PROVENANCES", "Value", "evaluate", "matrix_of"]
 
 PROVENANCES = ("stated", "derived", "assumed")
 
@@ -198,6 +198,30 @@ def evaluate(expr: str, context: dict[str, Any]) -> float:
         raise ValueError(f"expression {expr!r}: no value for {', '.join(missing)}")
     return float(e.subs({names[n]: sp.Float(float(v), 17) for n, v in context.items()
                          if n in names}))
+
+
+def matrix_of(m: Any, values: dict) -> list[list[Any]]:
+    """A symbolic matrix (a sympy ``Matrix``, or one expression) evaluated entry by
+    entry with the page's parameters ``values`` (``{symbol: P.name}``): a nested list
+    whose entries that depend on a parameter are :class:`Value` (``-k/m1``: a diagram
+    block shows it in its dialog, and a parameter study changes it with ``k``), the
+    others plain floats. A symbol without a value is an error naming it."""
+    mat = sp.Matrix(m) if not isinstance(m, sp.MatrixBase) else m
+    syms = list(values)
+    args = [values[s] for s in syms]
+    out = []
+    for i in range(mat.rows):
+        row = []
+        for j in range(mat.cols):
+            e = sp.sympify(mat[i, j])
+            missing = sorted(str(s) for s in e.free_symbols - set(syms))
+            if missing:
+                raise ValueError(f"matrix_of: entry ({i + 1}, {j + 1}) = {e} has no "
+                                 f"value for {', '.join(missing)}; add it to values")
+            row.append(sp.lambdify(syms, e, "math")(*args) if e.free_symbols
+                       else float(e))
+        out.append(row)
+    return out
 
 
 def _units_of(unit: Any) -> tuple[str, tuple[Unit, ...]]:

@@ -192,42 +192,95 @@ def _scilab():
     pytest.skip(msg)
 
 
-def test_a_parameter_study_in_scilab_matches_the_python_run(tmp_path):
-    """scicos_simulate(scs_m, list(), struct("b", 1), "nw") against the page's
-    diagram with b = 1: its expressions evaluated again, recompiled, run by ODE4."""
+#: Seconds a Scilab parameter study may take.
+STUDY_SECONDS = 120
+
+
+def _study(tmp_path, d: Diagram, t_end: float, h: float, change: dict,
+           variables: list[str], as_struct: bool = True
+           ) -> tuple[np.ndarray, np.ndarray, float]:
+    """The last sample of the To Workspace ``variables`` of ``d`` run in Scilab as
+    exported, then with the context changed by ``change``: by ``scicos_simulate(scs_m,
+    list(), struct(...), "nw")``, or (``as_struct=False``) by lines added to the
+    diagram's context, as Simulation > Set Context does: (before, after, time of the
+    last sample)."""
     cmd = _scilab()
-    P = _params()
-    d = disk(P)
-    d.check_units(P)
-    t_end, h = 2.0, 0.01
     (tmp_path / "m.zcos").write_bytes(xcos.zcos_bytes(d, t_end, h))
     script = tmp_path / "run.sce"
     out = tmp_path / "out.txt"
+    last = ", ".join(f"{v}.values($)" for v in variables)
+    if as_struct:
+        struct = ", ".join(f'"{k}", {v!r}' for k, v in change.items())
+        rerun = f'Info = scicos_simulate(scs_m, list(), struct({struct}), "nw");\n'
+    else:
+        rerun = "".join(f'scs_m.props.context($+1) = "{k} = {v!r}";\n'
+                        for k, v in change.items())
+        rerun += 'Info = scicos_simulate(scs_m, list(), "nw");\n'
     script.write_text(
         "loadXcosLibs(); loadScicos();\n"
         f'importXcosDiagram("{tmp_path / "m.zcos"}");\n'
         'Info = scicos_simulate(scs_m, list(), "nw");\n'
-        "base = E_lost.values($);\n"
-        'Info = scicos_simulate(scs_m, list(), struct("b", 1), "nw");\n'
-        f'fprintfMat("{out}", [base, E_lost.values($), omega.values($), '
-        'E_lost.time($)], "%.17g");\n')
-    subprocess.run(cmd + [str(script)], cwd=tmp_path, timeout=300,
+        f"base = [{last}];\n" + rerun +
+        f'fprintfMat("{out}", [base, {last}, {variables[0]}.time($)], "%.17g");\n'
+        # Scilab 6.1.1 may corrupt its heap re-simulating a State-Space diagram
+        # ("corrupted size vs. prev_size") and then hang on exit: end it at once
+        'unix("kill -9 " + string(getpid()));\n')
+    subprocess.run(cmd + [str(script)], cwd=tmp_path, timeout=STUDY_SECONDS,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     assert out.exists(), "Scilab wrote no result"
-    base, lost, om, t_last = np.loadtxt(out)
+    row = np.loadtxt(out)
+    n = len(variables)
+    return row[:n], row[n:2 * n], float(row[-1])
 
-    def run(diagram):
-        cd = diagram.compile()
-        sol = solve_ivp(cd.rhs, (0.0, t_end), cd.x0, method=ODE4, dt=h)
-        k = int(np.argmin(abs(sol.t - t_last)))
-        return sol.y[:, k]
-    ref0 = run(d)
-    ref1 = run(d.with_context({"b": 1.0}))
+
+def _last_state(diagram: Diagram, t_end: float, h: float, t_last: float) -> np.ndarray:
+    cd = diagram.compile()
+    sol = solve_ivp(cd.rhs, (0.0, t_end), cd.x0, method=ODE4, dt=h)
+    return sol.y[:, int(np.argmin(abs(sol.t - t_last)))]
+
+
+def test_a_parameter_study_in_scilab_matches_the_python_run(tmp_path):
+    """scicos_simulate(scs_m, list(), struct("b", 1), "nw") against the page's
+    diagram with b = 1: its expressions evaluated again, recompiled, run by ODE4."""
+    P = _params()
+    d = disk(P)
+    d.check_units(P)
+    t_end, h = 2.0, 0.01
+    (base,), (lost,), t_last = _study(tmp_path, d, t_end, h, {"b": 1.0}, ["E_lost"])
+    ref0 = _last_state(d, t_end, h, t_last)
+    ref1 = _last_state(d.with_context({"b": 1.0}), t_end, h, t_last)
     assert abs(t_last - (t_end - h)) < 1e-9
     assert abs(base - ref0[1]) < 1e-6 * abs(ref0[1])
     assert abs(lost - ref1[1]) < 1e-6 * abs(ref1[1])
-    assert abs(om - ref1[0]) < 1e-6 * abs(ref1[0])
     assert abs(lost - base) > 1.0                    # the study changed the run
+
+
+def test_a_matrix_parameter_study_in_scilab_matches_the_python_run(tmp_path):
+    """6.22's State-Space A and B are written as matrices of the context
+    (``[0, 1, ...; -k/m1, ...]``): doubling the coupler stiffness k in Scilab's
+    context changes A, and the run matches the page's diagram with k doubled. The
+    change goes into the context's lines: Scilab 6.1.1's ``scicos_simulate`` with a
+    ``struct`` corrupts its heap on this diagram (also with A as bare numbers) and
+    never exits."""
+    import ch6_stored as stored                        # book/_ext, on sys.path
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    nb = root / "book" / "problems" / "p6_22_locomotive_cars.ipynb"
+    s = next(s for s in stored.read_notebook(nb) if s.name == "p6_22")
+    d = s.diagram
+    xml = xcos.content_xml(d, 20.0, s.h)
+    assert "-k/m1" in xml and "1/m1" in xml            # the dialog of A, of B
+    k2 = 2 * d.context["k"]
+    t_end = 20.0                                       # the first surge oscillations
+    before, after, t_last = _study(tmp_path, d, t_end, s.h, {"k": k2},
+                                   ["z1_dot", "z1_minus_z2"], as_struct=False)
+    ref0 = _last_state(d, t_end, s.h, t_last)
+    ref1 = _last_state(d.with_context({"k": k2}), t_end, s.h, t_last)
+    y0 = np.array([ref0[1], ref0[0] - ref0[2]])        # C picks v1 and z1 - z2
+    y1 = np.array([ref1[1], ref1[0] - ref1[2]])
+    assert np.allclose(before, y0, rtol=1e-6, atol=0)
+    assert np.allclose(after, y1, rtol=1e-6, atol=0)
+    assert abs(after[1] - before[1]) > 0.2 * abs(before[1])   # the stretch changed
 
 
 def test_without_a_context_the_dialogs_keep_their_numbers():

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import re
 import textwrap
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -167,7 +167,8 @@ class Diagram(Model):
             for b in desc["blocks"]:
                 b = dict(b, params=dict(b["params"]))
                 for k, ex in (b.get("exprs") or {}).items():
-                    b["params"][k] = evaluate(ex, ctx)
+                    b["params"][k] = _nested(lambda _, e: evaluate(e, ctx),
+                                             b["params"][k], ex)
                 out["blocks"].append(b)
             out["subsystems"] = {k: redo(v) for k, v in (desc.get("subsystems")
                                                          or {}).items()}
@@ -300,11 +301,34 @@ def _jsonable(v: Any) -> Any:
     return v
 
 
-def _exprs(params: dict) -> dict[str, str]:
+def _exprs(params: dict) -> dict[str, Any]:
     """``{param: expression}`` of the parameters that are :class:`ch6.params.Value`
-    (a page's parameter, or arithmetic on them: ``-b/J``)."""
+    (a page's parameter, or arithmetic on them: ``-b/J``); a vector or matrix with a
+    Value among its entries (:func:`ch6.params.matrix_of`) as the same nesting of
+    expressions (a plain entry as its number: ``[["0", "1"], ["-k/m1", "-b/m1"]]``)."""
     from ..params import Value
-    return {k: v.expr for k, v in params.items() if isinstance(v, Value)}
+    out: dict[str, Any] = {}
+    for k, v in params.items():
+        if isinstance(v, Value):
+            out[k] = v.expr
+        elif isinstance(v, (list, tuple, np.ndarray)) and any(
+                isinstance(x, Value) for x in np.ravel(np.asarray(v, dtype=object))):
+            out[k] = _nested_exprs(v)
+    return out
+
+
+def _nested_exprs(v: Any) -> Any:
+    from ..params import Value
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [_nested_exprs(x) for x in v]
+    return v.expr if isinstance(v, Value) else Value(float(v)).expr
+
+
+def _nested(f: Callable[[float, str], Any], values: Any, exprs: Any) -> Any:
+    """``f(value, expression)`` over a parameter and its expressions, as nested."""
+    if isinstance(exprs, list):
+        return [_nested(f, v, e) for v, e in zip(values, exprs)]
+    return f(values, exprs)
 
 
 def _fmt(v: Any) -> str:
@@ -359,7 +383,7 @@ def _rebuild(desc: dict, hints: dict, prefix: str) -> Diagram:
     for b in desc["blocks"]:
         params = {k: _from_json(v) for k, v in (b.get("params") or {}).items()}
         for k, ex in (b.get("exprs") or {}).items():     # lowest precedence: parenthesised
-            params[k] = Value(float(params[k]), ex, 0)
+            params[k] = _nested(lambda v, e: Value(float(v), e, 0), params[k], ex)
         if b["type"] == "Subsystem":
             params["diagram"] = _rebuild(subs[b["name"]], hints,
                                          prefix + b["name"] + "/")

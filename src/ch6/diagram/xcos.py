@@ -146,6 +146,15 @@ def mat(a: Any) -> str:
     return "[" + ";".join(" ".join(num(x) for x in row) for row in a) + "]"
 
 
+def mat_expr(a: Any) -> str:
+    """A matrix whose entries may be :class:`ch6.params.Value` as a Scilab matrix
+    expression of the context: ``[0, 1; -k/m1, -b/m1]`` (a plain entry as its number;
+    commas, as ``[a -b]`` would be two entries)."""
+    rows = np.atleast_2d(np.asarray(a, dtype=object))
+    return "[" + "; ".join(", ".join(getattr(x, "expr", None) or num(x) for x in row)
+                           for row in rows) + "]"
+
+
 def poly(coeffs: Any) -> str:
     """Coefficients in descending powers of s as a Scilab polynomial in ``s``."""
     c = [float(x) for x in np.atleast_1d(coeffs)]
@@ -1087,11 +1096,22 @@ def use_expressions(b: Block, xb: XBlock, context: dict) -> None:
     if xb.child is not None:
         return
     names = set(context)
+
+    def known(expr: str) -> bool:
+        return set(re.findall(r"(?<![\d.])[A-Za-z_]\w*", expr)) <= names
     values: dict[str, list[str]] = {}
     for v in b.params.values():
-        if isinstance(v, Value) and np.ndim(v) == 0 and math.isfinite(v) and set(
-                re.findall(r"(?<![\d.])[A-Za-z_]\w*", v.expr)) <= names:
+        if isinstance(v, Value) and np.ndim(v) == 0 and math.isfinite(v) and known(
+                v.expr):
             values.setdefault(num(v), []).append(v.expr)
+        elif isinstance(v, (list, tuple, np.ndarray)) and np.size(v) > 0:
+            a = np.atleast_2d(np.asarray(v, dtype=object))
+            if not any(isinstance(x, Value) for x in a.ravel()):
+                continue
+            for m in (a, a.reshape(-1, 1)) if a.shape[0] == 1 else (a,):
+                ex = mat_expr(m)
+                if known(ex):
+                    values.setdefault(mat(m), []).append(ex)
     for shown, exprs in values.items():
         slots = [i for i, e in enumerate(xb.exprs) if e == shown]
         if len(slots) == len(exprs):
