@@ -27,9 +27,10 @@ It does ten things:
 8. **Xcos models.** Every diagram of the stored problem notebooks is written as an Xcos
    model (``ch6.diagram.xcos``, read by ``ch6.diagram.stored``, the source the Scilab
    test reads too) into ``_downloads/xcos/`` of the HTML output (a subsystem shown on
-   its own with its inputs as sources, so that every file runs: ``xcos_files``), and
-   each problem page's Block diagram section offers its models for download, below the
-   heading, with how to run them and read their results (``xcos_paragraph``).
+   its own with its inputs as sources, so that every file runs: ``xcos_files``), with
+   ``ch6_scopes.sce``, the script that labels their Scope windows, and each problem
+   page's Block diagram section offers its models and that script for download, below
+   the heading, with how to run them and read their results (``xcos_paragraph``).
 9. **MATLAB listings.** Every fenced ``matlab`` block of a problem page is shipped as an
    M-file: the committed file of ``book/matlab/`` (the one ``tests/test_octave.py`` runs
    in GNU Octave) is copied into ``_downloads/matlab/`` of the HTML output, and the
@@ -213,7 +214,8 @@ def xcos_files(problems: Path, pages: Any = None) -> dict[str, list[XcosFile]]:
 
 
 def _write_xcos(app: Sphinx) -> None:
-    """Every stored diagram as a .zcos under _downloads/xcos (page -> files)."""
+    """Every stored diagram as a .zcos under _downloads/xcos (page -> files), and the
+    script that labels their Scope windows (``ch6_scopes.sce``)."""
     app.ch6_xcos = {}
     if app.builder.format != "html":
         return
@@ -223,6 +225,8 @@ def _write_xcos(app: Sphinx) -> None:
     for files in app.ch6_xcos.values():
         for f in files:
             (out / f"{f.name}.zcos").write_bytes(f.data)
+    from ch6.diagram import xcos
+    (out / xcos.SCOPES_SCRIPT_NAME).write_text(xcos.SCOPES_SCRIPT, encoding="utf-8")
 
 
 #: The Scilab release the shipped models are tested with (tests/diagram/test_xcos.py).
@@ -235,9 +239,13 @@ def _g(v: float) -> str:
 
 def xcos_paragraph(files: list, href: Any) -> str:
     """The download paragraph of a problem page's Block diagram section, with how to
-    run the models and read their results."""
+    run the models and read their results (``href(file)``: the link of a file of
+    ``_downloads/xcos``)."""
+    from ch6.diagram import xcos
     files = [f if isinstance(f, XcosFile) else XcosFile(*f) for f in files]
-    links = ", ".join(f'<a class="reference download" href="{href(f.name)}" download>'
+    script = xcos.SCOPES_SCRIPT_NAME
+    links = ", ".join(f'<a class="reference download" href="{href(f.name + ".zcos")}" '
+                      f'download>'
                       f'<code>{f.name}.zcos</code></a> ({_html_escape(f.title)})'
                       for f in files)
     first = files[0].name
@@ -246,6 +254,13 @@ def xcos_paragraph(files: list, href: Any) -> str:
         f"or type <code>xcos(\"{first}.zcos\")</code> in the Scilab console, and press "
         f"▷ Start. Final time and step are the page's, under Xcos's fixed-step "
         f"Runge-Kutta 4(5) solver (the classical RK4, Simulink's ode4).",
+        "Xcos's Scope windows label their axes only \"t\" and \"y\". "
+        f"Download <a class=\"reference download\" href=\"{href(script)}\" "
+        f"download><code>{script}</code></a> next to the models and type "
+        f"<code>exec(\"{script}\", -1)</code> once per Scilab session, before "
+        f"▷ Start: after every run it labels each Scope window's time axis, each "
+        f"plot's y axis with its signals and their units, and adds a legend, one "
+        f"entry per signal.",
         "Each Scope input also goes to a To Workspace block; a run leaves one variable "
         "per signal in the Scilab workspace, a struct with the sample times in "
         "<code>.time</code> and the values in <code>.values</code> (one row per "
@@ -294,7 +309,7 @@ def _link_xcos(app: Sphinx, pagename: str, templatename: str, context: dict,
                doctree: Any) -> None:
     _insert_paragraph(app, "ch6_xcos", pagename, context, _BLOCK_DIAGRAM,
                       lambda files, href: xcos_paragraph(
-                          files, lambda n: href(f"{XCOS_DIR}/{n}.zcos")))
+                          files, lambda n: href(f"{XCOS_DIR}/{n}")))
 
 
 def _insert_paragraph(app: Sphinx, attr: str, pagename: str, context: dict,

@@ -305,3 +305,30 @@ def test_a_dimensionless_system_has_a_dimensionless_time():
     with pytest.raises(DiagramError, match="must be 1/s"):
         d.check_units(P)
     assert str(d.check_units(P, time="1")).startswith("3 wires")
+    # the Scope windows' time axis (ch6_scopes.sce reads it from the context), kept
+    # through the description
+    for diagram in (d, Diagram.from_description(d.describe())):
+        xml = xcos.content_xml(diagram, 1.0, 0.1)
+        assert '<add value="// ch6_xlabel: Time"/>' in xml
+        assert 'value="x"' in xml                   # the scope's input: no unit shown
+    assert "ch6_xlabel" not in xcos.content_xml(disk(_params()), 1.0, 0.1)
+
+
+def test_a_scope_input_port_is_labelled_with_its_signals_and_units():
+    """What ch6_scopes.sce turns into a plot's y label and legend: one "name (unit)"
+    per signal, through a Mux."""
+    P = _params()
+    d = Diagram("mux")
+    d.add("F", "Constant", value=P.F0)
+    d.add("v", "Integrator", initial_condition=0.0, state="v")
+    d.add("g", "Gain", gain=1 / P.m)
+    d.add("mux", "Mux", inputs=2)
+    d.add("Scope", "Scope")
+    d.connect("F", "g", label="$F$").connect("g", "v", label=r"$\dot v$")
+    d.connect("F", "mux:1").connect("v", "mux:2", label="$v$")
+    d.connect("mux", "Scope")
+    d.check_units(P)
+    xml = xcos.content_xml(d, 1.0, 0.1)
+    first = next(w.src for w in d._wires if (w.dst, w.dst_port) == ("mux", 1))
+    want = {"F": "F (N); v (m/s)", "v": "v (m/s); F (N)"}[first]   # as laid out
+    assert f'value="{want}"' in xml

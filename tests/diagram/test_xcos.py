@@ -733,6 +733,8 @@ def test_the_book_links_each_pages_models(tmp_path):
     head = out.index("Block diagram<a"), out.index("ch6-xcos"), out.index("The model.")
     assert head[0] < head[1] < head[2]
     assert 'href="../../_downloads/xcos/p6_24_2.zcos"' in out
+    assert 'href="../../_downloads/xcos/ch6_scopes.sce"' in out     # the scope labels
+    assert '<code>exec("ch6_scopes.sce", -1)</code> once per Scilab session' in out
     for said in ("Tested with Scilab 6.1.1", "File › Open", 'xcos("p6_24_1.zcos")',
                  "▷ Start", "<code>.time</code>", "<code>.values</code>",
                  "MESA_GL_VERSION_OVERRIDE=3.0",
@@ -757,3 +759,70 @@ if __name__ == "__main__":
         sys.exit("usage: python tests/diagram/test_xcos.py --refresh  (rewrites "
                  f"{REFERENCE.relative_to(ROOT)}: the page's ODE4 runs, a few minutes)")
     refresh()
+
+
+_SCOPES = """
+loadXcosLibs(); loadScicos();
+function out = labels(tag)
+  out = [];
+  for i = winsid()
+    f = findobj("figure_id", i);
+    ax = f.children(f.children.type == "Axes");
+    for a = ax'
+      b = a.axes_bounds;
+      lg = a.children(a.children.type == "Legend");
+      t = ""; c = "";
+      if lg <> [] then
+        t = strcat(lg.text, "|"); c = strcat(string(lg.links.foreground), " ");
+      end
+      out = [out; strcat([tag, string(b(2)), a.x_label.text, a.y_label.text, t, c], "~")];
+    end
+  end
+  xdel(winsid());
+endfunction
+r = [];
+importXcosDiagram("p6_01.zcos"); xcos_simulate(scs_m, 4); r = [r; labels("bare")];
+exec("ch6_scopes.sce", -1);
+for m = ["p6_01", "p6_22", "p6_03", "p6_03"]
+  importXcosDiagram(m + ".zcos"); xcos_simulate(scs_m, 4); r = [r; labels(m)];
+end
+mputl(r, "labels.txt");
+unix("kill -9 " + string(getpid()));
+"""
+
+
+def test_ch6_scopes_labels_every_scope_window_after_a_run(tmp_path):
+    """ch6_scopes.sce, exec'd once, labels the Scope windows after every xcos_simulate
+    (what the GUI's Start calls, with graphics under xvfb): the time axis, each plot's
+    signals and units, a legend with one entry per curve in the scope's colour order
+    (CMSCOPE: 6.1, 6.22; CSCOPE of a Mux: 6.3, run twice). Without it the axes stay
+    "t" and "y"."""
+    cmd = _scilab()
+    if cmd is None:
+        msg = "Scilab is not installed: the Scope labels were not checked"
+        if os.environ.get("CI"):
+            pytest.fail("FAILED in CI: " + msg)
+        pytest.skip(msg)
+    for s in STORED:
+        if s.name in ("p6_01", "p6_22", "p6_03"):          # a few steps are enough
+            (tmp_path / f"{s.name}.zcos").write_bytes(
+                xcos.zcos_bytes(s.diagram, 20 * s.h, s.h))
+    (tmp_path / xcos.SCOPES_SCRIPT_NAME).write_text(xcos.SCOPES_SCRIPT)
+    (tmp_path / "run.sce").write_text(_SCOPES)
+    subprocess.run(cmd + ["run.sce"], cwd=tmp_path, timeout=150,
+                   env=dict(os.environ, MESA_GL_VERSION_OVERRIDE="3.0"),
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    assert (tmp_path / "labels.txt").exists(), "Scilab wrote no labels"
+    got: dict[str, list] = {}
+    for line in (tmp_path / "labels.txt").read_text(encoding="utf-8").splitlines():
+        tag, y0, *rest = line.split("~")
+        got.setdefault(tag, []).append((float(y0), *rest))
+    top_down = {tag: [r[1:] for r in sorted(rows)] for tag, rows in got.items()}
+    assert top_down["bare"] == [("t", "y", "", "")] * 3
+    assert top_down["p6_01"] == [("Time (s)", "θ", "θ", "1"),
+                                 ("Time (s)", "θ̇ (1/s)", "θ̇", "3"),
+                                 ("Time (s)", "E_lost (N·m)", "E_lost", "5")]
+    v1, dz = xcos.canvas_text(r"$\dot z_1$"), xcos.canvas_text("$z_1 - z_2$")
+    assert top_down["p6_22"] == [("Time (s)", f"{v1} (m/s)", v1, "1"),
+                                 ("Time (s)", f"{dz} (m)", dz, "3")]
+    assert top_down["p6_03"] == [("Time (s)", "x (m), v (m/s)", "x|v", "1 3")] * 2

@@ -44,6 +44,9 @@ class Diagram(Model):
         #: expressions (``-b/J``) are evaluated.
         self.context: dict[str, float] = {}
         self._wire_units: WireUnits | None = None
+        self._wire_records: list[dict] = []      # its records, also from a description
+        #: The unit of time of :meth:`check_units` ("1": a dimensionless system).
+        self.time_unit = "s"
 
     # -- building ----------------------------------------------------------------------
     def add(self, name: str, block_type: str, *, at: tuple[float, float] | None = None,
@@ -148,7 +151,15 @@ class Diagram(Model):
         wu = propagate(flat, sim._inputs, wires, value_unit, units, time)
         self.context = params.context() if known else {}
         self._wire_units = wu
+        self._wire_records = wu.records()
+        self.time_unit = time
         return wu
+
+    def wire_unit(self, end: str, key: str = "from") -> str | None:
+        """The unit of the wire from output ``end`` (``key="to"``: into input
+        ``end``), ``"block:port"`` (a block inside a subsystem ``"sub/block:port"``),
+        as :meth:`check_units` found it (kept in the description), else None."""
+        return next((r["unit"] for r in self._wire_records if r[key] == end), None)
 
     def with_context(self, changes: dict) -> "Diagram":
         """The same diagram with some parameters of its context changed (``{"b": 1}``):
@@ -255,8 +266,10 @@ class Diagram(Model):
                                  "to": f"{w.dst}:{w.dst_port}", "label": w.label})
         if self.context:
             out["context"] = dict(self.context)
-        if self._wire_units is not None:
-            out["wire_units"] = self._wire_units.records()
+        if self._wire_records:
+            out["wire_units"] = [dict(r) for r in self._wire_records]
+        if self.time_unit != "s":
+            out["time_unit"] = self.time_unit
         return out
 
     def __str__(self) -> str:
@@ -379,6 +392,8 @@ def _rebuild(desc: dict, hints: dict, prefix: str) -> Diagram:
     from ..params import Value
     d = Diagram(desc.get("title", ""))
     d.context = dict(desc.get("context") or {})
+    d._wire_records = [dict(r) for r in desc.get("wire_units") or []]
+    d.time_unit = desc.get("time_unit", "s")
     subs = desc.get("subsystems") or {}
     for b in desc["blocks"]:
         params = {k: _from_json(v) for k, v in (b.get("params") or {}).items()}

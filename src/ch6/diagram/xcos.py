@@ -19,8 +19,11 @@ On the canvas, links carry their wire's label, blocks their name and what the bo
 writes under them (an Integrator's initial condition) as their Xcos identifier, a
 superblock's ports the names of its Inports and Outports, and each Scope is named
 after its inputs' variables (the title of its plot window; a text block beside it
-says which plot is which: Xcos's scopes label their axes "t" and "y" themselves and
-have no legend parameter). A subsystem shown on its own has free Inports, and Scilab
+says which plot is which). Xcos's scopes label their axes "t" and "y" themselves and
+have no legend parameter: each Scope input port is labelled with its signals and
+units (``x (m); v (m/s)``), and the script :data:`SCOPES_SCRIPT` (``ch6_scopes.sce``,
+shipped with the models), executed once, makes Xcos label every Scope window from
+them after each run (a time axis not in seconds is a comment line of the context). A subsystem shown on its own has free Inports, and Scilab
 6.1 never returns from simulating that: :func:`runnable` gives the diagram to ship
 instead, its Inports as Constants at the values the full model feeds them at t = 0.
 
@@ -670,6 +673,7 @@ class _Context:
         c = _Context(self.widths, self.t_end, self.h, self.prefix + name + "/",
                      self.taps, self.ranges)
         c.params = getattr(self, "params", {})     # the top diagram's context
+        c.top = getattr(self, "top", None)         # the top diagram (its wire units)
         return c
 
     def widths_in(self, block: str, n: int) -> list[int]:
@@ -779,16 +783,46 @@ class _Converter:
     def _name_scope(self, b, sb: XBlock, names: list[str]) -> None:
         """A Scope's name (its plot window's title, CSCOPE/CMSCOPE's last parameter)
         lists its inputs by their To Workspace variables, top plot first; a text block
-        under it says the same on the canvas. Xcos's scopes label their axes "t" and
-        "y" themselves and have no legend parameter."""
+        under it says the same on the canvas. Its input ports carry the signals and
+        units that ``ch6_scopes.sce`` writes on the plots (Xcos's scopes label their
+        axes "t" and "y" themselves and have no legend parameter)."""
         title = f"{canvas_text(b.shown_name)}: " + ", ".join(names)
         sb.exprs[-1] = title
         sb.label = title
+        sb.in_labels = ["; ".join(self._signals_into(b.name, k))
+                        for k in range(1, b.n_in + 1)]
         key = ("plots, top to bottom: " if len(names) > 1 else "plot: ")
         note = XBlock("TEXT_f", "", tag="TextBlock", x=sb.x - 20, y=sb.y - 85,
                       w=max(120.0, 7.0 * (len(key) + len(" ".join(names)) + 4)), h=20,
                       label=key + "; ".join(names) + " against t (s)")
         self.add(note)
+
+    def _signals_into(self, block: str, k: int) -> list[str]:
+        """The signals into input ``k`` of ``block`` as "name (unit)" (the unit left
+        out where dimensionless or unknown), one per signal: through a Mux, each of
+        its inputs; a vector signal of n elements as name(1), ..., name(n). The
+        Scope's input port labels, which ``ch6_scopes.sce`` (:data:`SCOPES_SCRIPT`)
+        turns into each plot's y label and legend."""
+        w = next(w for w in self.diagram._wires if w.dst == block and w.dst_port == k)
+        src = self.diagram._blocks[w.src]
+        if src.type == "Mux":
+            return [e for i in range(1, src.n_in + 1)
+                    for e in self._signals_into(src.name, i)]
+        label, fallback = _source_name(self.diagram, w.src, w.src_port,
+                                       self.labels.get((w.src, w.src_port)))
+        name = canvas_text(label) if label else fallback
+        top = getattr(self.ctx, "top", None)
+        unit = None
+        if hasattr(top, "wire_unit"):      # by its source: layout may swap a Mux's inputs
+            unit = (top.wire_unit(f"{self.ctx.prefix}{block}:{k}", "to")
+                    if src.type == "Subsystem" else
+                    top.wire_unit(f"{self.ctx.prefix}{w.src}:{w.src_port}"))
+        width = self.ctx.widths_in(block, k)[k - 1]
+        units = ([u.strip() for u in unit[1:-1].split(",")] if unit and
+                 unit.startswith("[") else [unit] * width)
+        names = [name] if width == 1 else [f"{name}({i})" for i in range(1, width + 1)]
+        return [n if u in (None, "", "1") else f"{n} ({u})"
+                for n, u in zip(names, units + [None] * (len(names) - len(units)))]
 
     def _tap(self, b, si: int, sb: XBlock, k: int) -> str:
         """Input ``k`` of sink ``b`` also to a To Workspace right of it, its clock above
@@ -1068,6 +1102,113 @@ def _link_xml(ln: XLink, ports: list[dict], ids: _Ids, layer_id: str) -> str:
             f'{pts}</Array></mxGeometry></{tag}>')
 
 
+#: The Scilab script shipped with the models (``ch6_scopes.sce``): executed once,
+#: it labels every Scope window after each run (see its first lines).
+SCOPES_SCRIPT_NAME = "ch6_scopes.sce"
+SCOPES_SCRIPT = r"""// ch6_scopes.sce: labels the Scope windows of the book's Xcos models.
+// Scilab's scopes label their axes "t" and "y" and have no legend. Once per Scilab
+// session, exec("ch6_scopes.sce", -1); then open a model and press Start: after each
+// run every Scope window gets its time axis label, each plot a y label from the
+// signals shown (their units in parentheses) and a legend, one entry per signal.
+// What it writes comes from the model: a Scope's input port labels ("x (m); v (m/s)");
+// the time axis is "Time (s)", or what a context line "// ch6_xlabel: Time" says.
+// It registers itself in post_xcos_simulate, the list of functions Xcos calls after
+// a simulation (xcos_simulate.sci), the GUI's Start included.
+
+function ch6_label_scopes(%cpr, scs_m, needcompile)
+    xl = "Time (s)";
+    for c = scs_m.props.context(:)'
+        if part(c, 1:15) == "// ch6_xlabel: " then
+            xl = part(c, 16:length(c));
+        end
+    end
+    ch6_label_objs(scs_m.objs, %cpr.cor, xl);
+endfunction
+
+function ch6_label_objs(objs, cor, xl)
+    for k = 1:length(objs)
+        o = objs(k);
+        if typeof(o) <> "Block" then
+            continue
+        end
+        if typeof(o.model.rpar) == "diagram" then
+            ch6_label_objs(o.model.rpar.objs, cor(k), xl);
+            continue
+        end
+        if and(o.gui <> ["CSCOPE", "CMSCOPE"]) then
+            continue
+        end
+        win = o.model.ipar(1);
+        if win < 0 then
+            win = 20000 + cor(k);
+        end
+        if and(winsid() <> win) then
+            continue
+        end
+        f = findobj("figure_id", win);
+        ax = f.children(f.children.type == "Axes");
+        ys = [];
+        for i = 1:size(ax, "*")
+            b = ax(i).axes_bounds;
+            ys(i) = b(2);
+        end
+        [ys, top] = gsort(ys, "g", "i");
+        labs = o.graphics.in_label;
+        for i = 1:min(size(ax, "*"), size(labs, "*"))
+            ch6_label_axes(ax(top(i)), xl, labs(i));
+        end
+    end
+endfunction
+
+function ch6_label_axes(a, xl, lab)
+    if lab == "" then
+        return
+    end
+    a.x_label.text = xl;
+    entries = strsplit(lab, "; ");
+    names = entries;
+    units = emptystr(entries);
+    for i = 1:size(entries, "*")
+        [s, e, m, tok] = regexp(entries(i), "/^(.*) \(([^()]*)\)$/");
+        if size(tok, "*") == 2 then
+            names(i) = tok(1);
+            units(i) = tok(2);
+        end
+    end
+    if units(1) <> "" & and(units == units(1)) then
+        a.y_label.text = strcat(names, ", ") + " (" + units(1) + ")";
+    else
+        a.y_label.text = strcat(entries, ", ");
+    end
+    old = a.children(a.children.type == "Legend");
+    if old <> [] then
+        delete(old);
+    end
+    curves = a.children(a.children.type == "Polyline");
+    n = min(size(curves, "*"), size(names, "*"));
+    if n > 0 then
+        legend(curves(1:n), names(1:n));
+    end
+endfunction
+
+if ~isdef("post_xcos_simulate") then
+    post_xcos_simulate = list("ch6_label_scopes");
+elseif type(post_xcos_simulate) == 15 then
+    ch6_known = %f;
+    for ch6_f = post_xcos_simulate
+        ch6_known = ch6_known | ch6_f == "ch6_label_scopes";
+    end
+    if ~ch6_known then
+        post_xcos_simulate($+1) = "ch6_label_scopes";
+    end
+    clear ch6_known ch6_f
+else
+    ch6_previous_post_xcos_simulate = post_xcos_simulate;
+    post_xcos_simulate = list("ch6_previous_post_xcos_simulate", "ch6_label_scopes");
+end
+"""
+
+
 # -- the page's parameters: the context, and dialogs written as expressions -------------
 def context_lines(context: dict) -> list[str]:
     """The diagram's context as Scilab statements (``J = 2``, ``b = 0.5``), one per
@@ -1075,11 +1216,23 @@ def context_lines(context: dict) -> list[str]:
     return [f"{name} = {num(v)}" for name, v in context.items()]
 
 
-def context_xml(context: dict) -> str:
+def time_label(time_unit: str) -> str:
+    """The time axis label of the Scope windows: "Time (s)", "Time" for a
+    dimensionless system."""
+    return "Time (s)" if time_unit == "s" else "Time" if time_unit == "1" else \
+        f"Time ({time_unit})"
+
+
+def context_xml(context: dict, time_unit: str = "s") -> str:
     """The ``<Array as="context">`` of a diagram: its parameters, so that a block
     dialog can say ``-b/J`` and ``scicos_simulate(scs_m, list(), struct("b", 1),
-    "nw")`` runs the model with another ``b``."""
-    body = "".join(f'<add value={quoteattr(c)}/>' for c in context_lines(context))
+    "nw")`` runs the model with another ``b``. Time not in seconds adds the comment
+    line ``// ch6_xlabel: Time``, the time axis label ``ch6_scopes.sce`` writes (the
+    context is the one place of a diagram that Xcos keeps as written)."""
+    lines = context_lines(context)
+    if time_unit != "s":
+        lines.append(f"// ch6_xlabel: {time_label(time_unit)}")
+    body = "".join(f'<add value={quoteattr(c)}/>' for c in lines)
     return f'<Array as="context" scilabClass="String[]">{body}</Array>'
 
 
@@ -1130,6 +1283,7 @@ def _content(diagram, t_end: float, h: float,
         raise XcosError(f"{diagram.title!r}: t_end and h must be positive")
     ctx = _Context(_widths(diagram), float(t_end), float(h), ranges=ranges)
     ctx.params = dict(getattr(diagram, "context", {}))
+    ctx.top = diagram
     xd = _convert(diagram, ctx)
     ids = _Ids()
     body = _diagram_xml(xd, ids, "0:1:0", "0:2:0")
@@ -1140,7 +1294,7 @@ def _content(diagram, t_end: float, h: float,
             f'maximumStepSize="{_f(h)}" realTimeScaling="0.0" solver="{SOLVER_RK4}.0" '
             f'background="-1" gridEnabled="1" title={quoteattr(diagram.title)}>\n'
             f'<!-- written by ch6.diagram.xcos -->\n'
-            f'{context_xml(getattr(diagram, "context", {}))}\n'
+            f'{context_xml(getattr(diagram, "context", {}), getattr(diagram, "time_unit", "s"))}\n'
             f'<mxGraphModel as="model"><root>\n')
     tail = ('\n</root></mxGraphModel>\n<mxCell as="defaultParent" id="0:2:0" '
             'parent="0:1:0"/>\n</XcosDiagram>\n')
