@@ -23,9 +23,10 @@ says which plot is which). Xcos's scopes label their axes "t" and "y" themselves
 have no legend parameter: each Scope input port is labelled with its signals and
 units (``x (m); v (m/s)``), and the script :data:`SCOPES_SCRIPT` (``ch6_scopes.sce``,
 shipped with the models), executed once, makes Xcos label every Scope window from
-them after each run (a time axis not in seconds is a comment line of the context). A subsystem shown on its own has free Inports, and Scilab
-6.1 never returns from simulating that: :func:`runnable` gives the diagram to ship
-instead, its Inports as Constants at the values the full model feeds them at t = 0.
+them after each run (a time axis not in seconds is a comment line of the context).
+A subsystem shown on its own has free Inports, and Scilab 6.1 never returns from
+simulating that: :func:`runnable` gives the diagram to ship instead, its Inports as
+Constants at the values the full model feeds them at t = 0.
 
 Setup: final time ``t_end`` and Xcos's fixed-step solver "Runge-Kutta 4(5)" (solver 6;
 the step is the "maximum step size" ``h``): the classical fourth-order Runge-Kutta
