@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import re
 import textwrap
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -44,6 +44,9 @@ class Diagram(Model):
         #: expressions (``-b/J``) are evaluated.
         self.context: dict[str, float] = {}
         self._wire_units: WireUnits | None = None
+        self._wire_records: list[dict] = []      # its records, also from a description
+        #: The unit of time of :meth:`check_units` ("1": a dimensionless system).
+        self.time_unit = "s"
 
     # -- building ----------------------------------------------------------------------
     def add(self, name: str, block_type: str, *, at: tuple[float, float] | None = None,
@@ -148,7 +151,15 @@ class Diagram(Model):
         wu = propagate(flat, sim._inputs, wires, value_unit, units, time)
         self.context = params.context() if known else {}
         self._wire_units = wu
+        self._wire_records = wu.records()
+        self.time_unit = time
         return wu
+
+    def wire_unit(self, end: str, key: str = "from") -> str | None:
+        """The unit of the wire from output ``end`` (``key="to"``: into input
+        ``end``), ``"block:port"`` (a block inside a subsystem ``"sub/block:port"``),
+        as :meth:`check_units` found it (kept in the description), else None."""
+        return next((r["unit"] for r in self._wire_records if r[key] == end), None)
 
     def with_context(self, changes: dict) -> "Diagram":
         """The same diagram with some parameters of its context changed (``{"b": 1}``):
@@ -167,7 +178,8 @@ class Diagram(Model):
             for b in desc["blocks"]:
                 b = dict(b, params=dict(b["params"]))
                 for k, ex in (b.get("exprs") or {}).items():
-                    b["params"][k] = evaluate(ex, ctx)
+                    b["params"][k] = _nested(lambda _, e: evaluate(e, ctx),
+                                             b["params"][k], ex)
                 out["blocks"].append(b)
             out["subsystems"] = {k: redo(v) for k, v in (desc.get("subsystems")
                                                          or {}).items()}
@@ -278,8 +290,10 @@ class Diagram(Model):
                                  "to": f"{w.dst}:{w.dst_port}", "label": w.label})
         if self.context:
             out["context"] = dict(self.context)
-        if self._wire_units is not None:
-            out["wire_units"] = self._wire_units.records()
+        if self._wire_records:
+            out["wire_units"] = [dict(r) for r in self._wire_records]
+        if self.time_unit != "s":
+            out["time_unit"] = self.time_unit
         return out
 
     def __str__(self) -> str:
@@ -333,11 +347,34 @@ def _jsonable(v: Any) -> Any:
     return v
 
 
-def _exprs(params: dict) -> dict[str, str]:
+def _exprs(params: dict) -> dict[str, Any]:
     """``{param: expression}`` of the parameters that are :class:`ch6.params.Value`
-    (a page's parameter, or arithmetic on them: ``-b/J``)."""
+    (a page's parameter, or arithmetic on them: ``-b/J``); a vector or matrix with a
+    Value among its entries (:func:`ch6.params.matrix_of`) as the same nesting of
+    expressions (a plain entry as its number: ``[["0", "1"], ["-k/m1", "-b/m1"]]``)."""
     from ..params import Value
-    return {k: v.expr for k, v in params.items() if isinstance(v, Value)}
+    out: dict[str, Any] = {}
+    for k, v in params.items():
+        if isinstance(v, Value):
+            out[k] = v.expr
+        elif isinstance(v, (list, tuple, np.ndarray)) and any(
+                isinstance(x, Value) for x in np.ravel(np.asarray(v, dtype=object))):
+            out[k] = _nested_exprs(v)
+    return out
+
+
+def _nested_exprs(v: Any) -> Any:
+    from ..params import Value
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [_nested_exprs(x) for x in v]
+    return v.expr if isinstance(v, Value) else Value(float(v)).expr
+
+
+def _nested(f: Callable[[float, str], Any], values: Any, exprs: Any) -> Any:
+    """``f(value, expression)`` over a parameter and its expressions, as nested."""
+    if isinstance(exprs, list):
+        return [_nested(f, v, e) for v, e in zip(values, exprs)]
+    return f(values, exprs)
 
 
 def _fmt(v: Any) -> str:
@@ -388,11 +425,13 @@ def _rebuild(desc: dict, hints: dict, prefix: str) -> Diagram:
     from ..params import Value
     d = Diagram(desc.get("title", ""))
     d.context = dict(desc.get("context") or {})
+    d._wire_records = [dict(r) for r in desc.get("wire_units") or []]
+    d.time_unit = desc.get("time_unit", "s")
     subs = desc.get("subsystems") or {}
     for b in desc["blocks"]:
         params = {k: _from_json(v) for k, v in (b.get("params") or {}).items()}
         for k, ex in (b.get("exprs") or {}).items():     # lowest precedence: parenthesised
-            params[k] = Value(float(params[k]), ex, 0)
+            params[k] = _nested(lambda v, e: Value(float(v), e, 0), params[k], ex)
         if b["type"] == "Subsystem":
             params["diagram"] = _rebuild(subs[b["name"]], hints,
                                          prefix + b["name"] + "/")
