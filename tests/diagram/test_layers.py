@@ -10,6 +10,7 @@ module loads only modules of its own layer and below.
 from __future__ import annotations
 
 import ast
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -123,23 +124,54 @@ def test_the_graph_sees_lazy_imports(tmp_path):
 
 
 ALONE = """
-import importlib, sys, types
+import importlib, json, os, sys, traceback, types
 import ch6
-pkg = types.ModuleType("ch6.diagram")
-pkg.__path__ = [{path!r}]
-sys.modules["ch6.diagram"] = pkg
-importlib.import_module("ch6.diagram." + {name!r})
-print(" ".join(sorted(m[len("ch6.diagram."):] for m in sys.modules
-                      if m.startswith("ch6.diagram."))))
+# The state of a fresh interpreter that imported ch6, once: each module is imported in a
+# child forked from it, so each child is that fresh interpreter (the same check as one
+# new interpreter per module, without starting Python and importing ch6 each time).
+results = {{}}
+for name in {names!r}:
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(r)
+        try:
+            pkg = types.ModuleType("ch6.diagram")
+            pkg.__path__ = [{path!r}]
+            sys.modules["ch6.diagram"] = pkg
+            importlib.import_module("ch6.diagram." + name)
+            out = {{"loaded": sorted(m[len("ch6.diagram."):] for m in sys.modules
+                                    if m.startswith("ch6.diagram."))}}
+        except BaseException:
+            out = {{"error": traceback.format_exc()}}
+        with os.fdopen(w, "w") as fh:
+            json.dump(out, fh)
+        os._exit(0)
+    os.close(w)
+    with os.fdopen(r) as fh:
+        text = fh.read()
+    _, status = os.waitpid(pid, 0)
+    results[name] = json.loads(text) if text else {{
+        "error": f"the interpreter importing it died (wait status {{status}})"}}
+print(json.dumps(results))
 """
 
+ALONE_NAMES = sorted(n for n in GRAPH if n != "__init__")
 
-@pytest.mark.parametrize("name", sorted(n for n in GRAPH if n != "__init__"))
-def test_each_module_imports_alone(name):
+
+@pytest.fixture(scope="module")
+def alone() -> dict[str, dict]:
+    """{module: {"loaded": [ch6.diagram modules]} or {"error": traceback}}."""
     out = subprocess.run([sys.executable, "-c", ALONE.format(path=str(PACKAGE),
-                                                              name=name)],
-                         capture_output=True, text=True, timeout=120)
+                                                              names=ALONE_NAMES)],
+                         capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
-    loaded = set(out.stdout.split())
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+@pytest.mark.parametrize("name", ALONE_NAMES)
+def test_each_module_imports_alone(name, alone):
+    assert "error" not in alone[name], alone[name].get("error")
+    loaded = set(alone[name]["loaded"])
     above = sorted(m for m in loaded if _layer(m) > _layer(name))
     assert not above, f"importing {name} loads {above}"
