@@ -36,8 +36,15 @@ def test_the_page_links_the_three_files_it_describes() -> None:
     assert f"ch6-notebooks-{VERSION}/{ch6_downloads.EXAMPLE}" in text
 
 
-def test_a_downloaded_notebook_runs_with_the_shipped_wheel(tmp_path: Path) -> None:
-    files = ch6_downloads.build(tmp_path / "downloads", VERSION)
+@pytest.fixture(scope="module")
+def built_downloads(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """The downloads, made once for the module as the book build makes them."""
+    return ch6_downloads.build(tmp_path_factory.mktemp("downloads"), VERSION)
+
+
+def test_a_downloaded_notebook_runs_with_the_shipped_wheel(
+        built_downloads: dict[str, Path], tmp_path: Path) -> None:
+    files = built_downloads
     with zipfile.ZipFile(files["notebooks"]) as z:
         members = z.namelist()
         assert f"ch6-notebooks-{VERSION}/{ch6_downloads.EXAMPLE}" in members
@@ -79,12 +86,6 @@ def test_the_page_links_the_pdf_only_where_it_can_be_built() -> None:
     assert f'href="../../_downloads/ch6/{ch6_downloads.PDF_NAME}"' in with_pdf
     without = ch6_downloads.page(VERSION, with_pdf=False)
     assert ch6_downloads.PDF_NAME not in without and "no PDF" in without
-
-
-@pytest.fixture(scope="module")
-def built_downloads(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """The downloads, made once for the module as the book build makes them."""
-    return ch6_downloads.build(tmp_path_factory.mktemp("downloads"), VERSION)
 
 
 def _members(archive: Path) -> list[str]:
