@@ -33,12 +33,13 @@ BAD = PAGE.format(title="bad", body="""
 <script>console.error("boom"); undefined_function();</script>""")
 
 
-def run(tmp_path: Path, pages: dict[str, str], capsys: pytest.CaptureFixture) -> tuple[int, str]:
+def run(tmp_path: Path, pages: dict[str, str], capsys: pytest.CaptureFixture,
+        jobs: int | None = None) -> tuple[int, str]:
     html = tmp_path / "html"
     html.mkdir()
     for name, text in pages.items():
         (html / name).write_text(text, encoding="utf-8")
-    code = check_site.check(html, tmp_path / "shots", CHROMIUM)
+    code = check_site.check(html, tmp_path / "shots", CHROMIUM, jobs=jobs)
     return code, capsys.readouterr().out
 
 
@@ -49,9 +50,15 @@ def test_a_clean_site_passes(tmp_path: Path, capsys: pytest.CaptureFixture) -> N
     assert "check_site: all 2 pages pass" in out
 
 
-def test_every_kind_of_fault_is_reported(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
-    code, out = run(tmp_path, {"good.html": GOOD, "bad.html": BAD}, capsys)
+# jobs=2: the two pages in two browsers side by side, so the anchor of bad.html's link
+# into good.html is found in the other browser's page
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_every_kind_of_fault_is_reported(tmp_path: Path, capsys: pytest.CaptureFixture,
+                                         jobs: int) -> None:
+    code, out = run(tmp_path, {"good.html": GOOD, "bad.html": BAD}, capsys, jobs)
     assert code == 1
+    assert "check_site: 2 pages, " in out and "FAILED on 1 of 2 pages" in out, out
+    assert "good.html:" not in out, out   # its link to bad.html#here found the anchor
     bad = out.split("bad.html:", 1)[1]
     for kind in ("raw TeX in the text: 1", "image not loaded: 2", "broken link: 1",
                  "image without an alt text in words: 1",

@@ -26,7 +26,9 @@ checked for:
   is drawn on (3:1 for large text), WCAG 2 AA, computed from the page's computed styles
   (the colours, their opacity, and the backgrounds of the element and its ancestors).
 
-A few screenshots go to ``_build/screenshots/``. Exit status 1 if any check fails, with
+The pages are checked side by side in ``JOBS`` browsers (one per core, at most 2;
+``CH6_SITE_JOBS=1`` checks them one after another), the links between them once all are
+done. A few screenshots go to ``_build/screenshots/``. Exit status 1 if any check fails, with
 the failures listed per page. Without Chromium (or Playwright) the check is skipped with
 a loud message and exit status 0, unless ``--require`` is given or ``CI`` is set.
 """
@@ -37,12 +39,14 @@ import argparse
 import functools
 import http.server
 import os
+import queue
 import re
 import shutil
 import sys
 import threading
 import time
 from collections import defaultdict
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from urllib.parse import unquote, urldefrag, urlsplit
 
@@ -260,9 +264,21 @@ def pages_of(html: Path) -> list[str]:
                   if not skip_dirs & set(p.relative_to(html).parts))
 
 
-def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]) -> int:
-    from playwright.sync_api import sync_playwright
+def _jobs() -> int:
+    """Pages checked at once: one browser per core, at most JOBS (``CH6_SITE_JOBS``
+    overrides; 1 checks the pages one after another)."""
+    if os.environ.get("CH6_SITE_JOBS"):
+        return max(1, int(os.environ["CH6_SITE_JOBS"]))
+    return max(1, min(JOBS, os.cpu_count() or 1))
 
+
+#: At most this many browsers check pages side by side (each page is independent of the
+#: others; the links between them are checked once all are done).
+JOBS = 2
+
+
+def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"],
+          jobs: int | None = None) -> int:
     pages = pages_of(html)
     if not pages:
         print(f"check_site: no HTML pages in {html}; build the book first (make book)",
@@ -270,93 +286,37 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
         return 1
     server, base = serve(html)
     problems: dict[str, dict[str, list[str]]] = defaultdict(lambda: defaultdict(list))
-    ids: dict[str, set[str]] = {}
+    ids: dict[str, set[str]] = defaultdict(set)
     links: dict[str, list[str]] = {}
     counts = defaultdict(int)
     shots.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
+    todo: queue.Queue[str] = queue.Queue()
+    for name in pages:
+        todo.put(name)
+    jobs = max(1, min(jobs or _jobs(), len(pages)))
     try:
-        with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=chromium,
-                                         args=["--no-sandbox", "--disable-gpu"])
-            context = browser.new_context(viewport=dict(VIEWPORT, width=width),
-                                          service_workers="block")
-            current = {"page": ""}
-
-            def route(r):  # every request: the book's own files only
-                if r.request.url.startswith(base) or r.request.url.startswith("data:"):
-                    r.continue_()
-                else:
-                    problems[current["page"]]["request leaving the book"].append(r.request.url)
-                    r.abort()
-
-            context.route("**/*", route)
-            page = context.new_page()
-            page.on("console", lambda m: m.type == "error" and problems[current["page"]][
-                "console error"].append(f"{m.text} ({m.location.get('url', '')})"))
-            page.on("pageerror", lambda e: problems[current["page"]]["uncaught exception"]
-                    .append(str(e)))
-            page.on("requestfailed", lambda r: r.url.startswith(base) and problems[
-                current["page"]]["request failed"].append(f"{r.url}: {r.failure}"))
-            page.on("response", lambda r: r.status >= 400 and problems[current["page"]][
-                "HTTP error"].append(f"{r.status} {r.url}"))
-            for name in pages:
-                current["page"] = name
-                head = (html / name).read_text(encoding="utf-8")[:2000].lower()
-                if 'http-equiv="refresh"' in head:
-                    # a redirect (index.html): check that it lands on a page of the book
-                    page.goto(base + name, wait_until="commit")
-                    page.wait_for_url(lambda u: u != base + name, timeout=10_000)
-                    page.wait_for_load_state("load")
-                else:
-                    page.goto(base + name, wait_until="load")
-                settled = page.evaluate(SETTLE)
-                if settled != "ok":
-                    problems[name]["page did not settle"].append(settled)
-                info = page.evaluate(PAGE_PROBE)
-                landed = page.url[len(base):] if page.url.startswith(base) else page.url
-                ids[urldefrag(landed)[0]] = set(info["ids"])
-                ids[name] = ids.get(name, set()) | set(info["ids"])
-                links[name] = info["links"]
-                counts["pages"] += 1
-                counts["math"] += info["math"]
-                counts["images"] += len(info["images"])
-                counts["code boxes"] += info["boxes"]
-                p = problems[name]
-                p["math not typeset"] += info["untypeset"]
-                p["MathJax error"] += info["mathErrors"]
-                p["raw TeX in the text"] += info["rawTex"]
-                p["image not loaded"] += [i["src"] for i in info["images"] if not i["ok"]]
-                p["image without an alt text in words"] += [
-                    f"{i['src'].rsplit('/', 1)[-1]}: alt={i['alt']!r}" for i in info["images"]
-                    if not alt_in_words(i["src"], i["alt"])]
-                p["code cut off"] += [f"{c['chars']} chars, box {c['width']} px < "
-                                      f"{c['content']} px: {c['line']}" for c in info["cut"]]
-                p["table cut off"] += info["wideTables"]
-                p["display equation wider than its column"] += equations_too_wide(page)
-                for mode in MODES:
-                    page.evaluate(SET_THEME, mode)
-                    contrast = page.evaluate(CONTRAST_PROBE)
-                    counts[f"texts in {mode} mode"] += contrast["checked"]
-                    p[f"low contrast ({mode} mode)"] += contrast["low"]
-                    if mode == "dark" and name in DARK_SCREENSHOTS:
-                        page.screenshot(path=str(shots / (name.replace("/", "_")
-                                        .removesuffix(".html") + "_dark.png")))
-                page.evaluate(SET_THEME, "light")
-                if name in SCREENSHOTS:
-                    page.evaluate(
-                        "document.querySelectorAll('details').forEach(d => d.open = false)")
-                    out = shots / (name.replace("/", "_").removesuffix(".html") + ".png")
-                    page.screenshot(path=str(out), full_page=False)
-                    if name.startswith("book/problems/"):
-                        fig = page.query_selector("figure img, .cell_output img")
-                        if fig:
-                            fig.scroll_into_view_if_needed()
-                            page.screenshot(path=str(out.with_name(out.stem + "_figure.png")))
-            browser.close()
+        # one Playwright and one browser per thread (Playwright's objects are not
+        # thread-safe); each takes the next page from the queue until none is left
+        with ThreadPoolExecutor(jobs) as pool:
+            done = [pool.submit(_check_pages, todo, html, base, shots, chromium, width)
+                    for _ in range(jobs)]
+            for future in done:
+                p, i, li, c = future.result()
+                for name, kinds in p.items():
+                    for kind, items in kinds.items():
+                        problems[name][kind] += items
+                for name, found in i.items():
+                    ids[name] |= found
+                links.update(li)
+                for k, v in c.items():
+                    counts[k] += v
     finally:
         server.shutdown()
         server.server_close()
+    # the order of a sequential run: pages, then the totals in the order first seen
+    counts = defaultdict(int, {k: counts[k] for k in _COUNT_ORDER if k in counts}
+                         | {k: v for k, v in counts.items() if k not in _COUNT_ORDER})
 
     # Internal links and anchors, now that every page's ids are known.
     n_links = 0
@@ -399,6 +359,105 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
         return 1
     print(f"check_site: all {counts['pages']} pages pass")
     return 0
+
+
+_COUNT_ORDER = ("pages", "math", "images", "code boxes", "texts in light mode",
+                "texts in dark mode")
+
+
+def _check_pages(todo: queue.Queue, html: Path, base: str, shots: Path, chromium: str,
+                 width: int) -> tuple[dict, dict, dict, dict]:
+    """Check pages from ``todo`` in one browser until the queue is empty: (problems per
+    page and kind, ids per page, links per page, counts)."""
+    from playwright.sync_api import sync_playwright
+
+    problems: dict[str, dict[str, list[str]]] = defaultdict(lambda: defaultdict(list))
+    ids: dict[str, set[str]] = defaultdict(set)
+    links: dict[str, list[str]] = {}
+    counts: dict[str, int] = defaultdict(int)
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=chromium,
+                                     args=["--no-sandbox", "--disable-gpu"])
+        context = browser.new_context(viewport=dict(VIEWPORT, width=width),
+                                      service_workers="block")
+        current = {"page": ""}
+
+        def route(r):  # every request: the book's own files only
+            if r.request.url.startswith(base) or r.request.url.startswith("data:"):
+                r.continue_()
+            else:
+                problems[current["page"]]["request leaving the book"].append(r.request.url)
+                r.abort()
+
+        context.route("**/*", route)
+        page = context.new_page()
+        page.on("console", lambda m: m.type == "error" and problems[current["page"]][
+            "console error"].append(f"{m.text} ({m.location.get('url', '')})"))
+        page.on("pageerror", lambda e: problems[current["page"]]["uncaught exception"]
+                .append(str(e)))
+        page.on("requestfailed", lambda r: r.url.startswith(base) and problems[
+            current["page"]]["request failed"].append(f"{r.url}: {r.failure}"))
+        page.on("response", lambda r: r.status >= 400 and problems[current["page"]][
+            "HTTP error"].append(f"{r.status} {r.url}"))
+        while True:
+            try:
+                name = todo.get_nowait()
+            except queue.Empty:
+                break
+            current["page"] = name
+            head = (html / name).read_text(encoding="utf-8")[:2000].lower()
+            if 'http-equiv="refresh"' in head:
+                # a redirect (index.html): check that it lands on a page of the book
+                page.goto(base + name, wait_until="commit")
+                page.wait_for_url(lambda u: u != base + name, timeout=10_000)
+                page.wait_for_load_state("load")
+            else:
+                page.goto(base + name, wait_until="load")
+            settled = page.evaluate(SETTLE)
+            if settled != "ok":
+                problems[name]["page did not settle"].append(settled)
+            info = page.evaluate(PAGE_PROBE)
+            landed = page.url[len(base):] if page.url.startswith(base) else page.url
+            ids[urldefrag(landed)[0]] = set(info["ids"])
+            ids[name] = ids.get(name, set()) | set(info["ids"])
+            links[name] = info["links"]
+            counts["pages"] += 1
+            counts["math"] += info["math"]
+            counts["images"] += len(info["images"])
+            counts["code boxes"] += info["boxes"]
+            p = problems[name]
+            p["math not typeset"] += info["untypeset"]
+            p["MathJax error"] += info["mathErrors"]
+            p["raw TeX in the text"] += info["rawTex"]
+            p["image not loaded"] += [i["src"] for i in info["images"] if not i["ok"]]
+            p["image without an alt text in words"] += [
+                f"{i['src'].rsplit('/', 1)[-1]}: alt={i['alt']!r}" for i in info["images"]
+                if not alt_in_words(i["src"], i["alt"])]
+            p["code cut off"] += [f"{c['chars']} chars, box {c['width']} px < "
+                                  f"{c['content']} px: {c['line']}" for c in info["cut"]]
+            p["table cut off"] += info["wideTables"]
+            p["display equation wider than its column"] += equations_too_wide(page)
+            for mode in MODES:
+                page.evaluate(SET_THEME, mode)
+                contrast = page.evaluate(CONTRAST_PROBE)
+                counts[f"texts in {mode} mode"] += contrast["checked"]
+                p[f"low contrast ({mode} mode)"] += contrast["low"]
+                if mode == "dark" and name in DARK_SCREENSHOTS:
+                    page.screenshot(path=str(shots / (name.replace("/", "_")
+                                    .removesuffix(".html") + "_dark.png")))
+            page.evaluate(SET_THEME, "light")
+            if name in SCREENSHOTS:
+                page.evaluate(
+                    "document.querySelectorAll('details').forEach(d => d.open = false)")
+                out = shots / (name.replace("/", "_").removesuffix(".html") + ".png")
+                page.screenshot(path=str(out), full_page=False)
+                if name.startswith("book/problems/"):
+                    fig = page.query_selector("figure img, .cell_output img")
+                    if fig:
+                        fig.scroll_into_view_if_needed()
+                        page.screenshot(path=str(out.with_name(out.stem + "_figure.png")))
+        browser.close()
+    return problems, ids, links, counts
 
 
 #: The window at which display equations must fit their column (a laptop screen: the
