@@ -60,3 +60,35 @@ def test_this_run_is_in_that_order(request):
     times = ch6_test_order.expected_seconds()
     known = [f for f in session_files if f in times]
     assert [times[f] for f in known] == sorted((times[f] for f in known), reverse=True)
+
+
+def _config(source, keyword="", worker=False):
+    import pytest
+
+    config = SimpleNamespace(args_source=getattr(pytest.Config.ArgsSource, source),
+                             option=SimpleNamespace(keyword=keyword, markexpr=""),
+                             rootpath=ROOT)
+    if worker:
+        config.workerinput = {}
+    return config
+
+
+def test_a_whole_run_records_its_file_times_and_a_partial_run_does_not(tmp_path,
+                                                                       monkeypatch):
+    recorded = tmp_path / "_build" / "test_times.json"
+    monkeypatch.setattr(ch6_test_order, "RECORDED", recorded)
+    monkeypatch.setattr(ch6_test_order, "_seconds", ch6_test_order.defaultdict(float))
+
+    def finish(config):
+        for when, seconds in (("setup", 0.5), ("call", 2.0), ("teardown", 0.25)):
+            ch6_test_order.pytest_runtest_logreport(SimpleNamespace(
+                nodeid="tests/test_stages.py::test_x", duration=seconds, when=when))
+        ch6_test_order.pytest_sessionfinish(SimpleNamespace(config=config), 0)
+
+    for partial in (_config("ARGS"), _config("TESTPATHS", keyword="x"),
+                    _config("TESTPATHS", worker=True)):
+        finish(partial)
+        assert not recorded.exists()
+        ch6_test_order._seconds.clear()
+    finish(_config("TESTPATHS"))
+    assert json.loads(recorded.read_text()) == {"tests/test_stages.py": 2.8}  # 0.1 s
