@@ -180,50 +180,38 @@ class ImplicitFixedStepSolver(FixedStepSolver):
 
     def _inverse(self, h: float, J: np.ndarray) -> np.ndarray:
         """(I - h J)^-1, or a _StepFailure if that matrix is singular."""
-        self.nlu += 1
-        M = self._eye - h * J
-        try:
-            Minv = np.linalg.inv(M)
-        except np.linalg.LinAlgError:
-            Minv = None
-        if Minv is not None and np.isfinite(Minv).all():
-            # the condition number of M with its rows and columns equilibrated (largest
-            # entry 1 in each), so that the units of the states do not matter
-            # (|M| r is |M r| exactly, as r > 0: one abs and one product fewer per step)
-            A = np.abs(M)
-            r = 1.0 / A.max(axis=1)
-            Ar = A * r[:, None]
-            c = 1.0 / Ar.max(axis=0)
-            cond = ((Ar * c).sum(axis=0).max()
-                    * (np.abs(Minv) / c[:, None] / r).sum(axis=0).max())
-            if cond <= _SINGULAR:
-                return Minv
-        raise _StepFailure(
-            f"the iteration matrix I - h*J (h = {h:g}) is singular to working precision: "
-            f"h times an eigenvalue of the Jacobian is (close to) 1, the pole of backward "
-            f"Euler's R(z) = 1/(1 - z); choose another dt")
+        return self._inverses([h], J)[0]
 
     def _inverses(self, hs: list[float], J: np.ndarray) -> list[np.ndarray]:
-        """``(I - h J)^-1`` for every ``h`` of ``hs`` in one batched call (the same
-        numbers as :meth:`_inverse` one by one: LAPACK inverts each matrix of the stack
-        alone), with the same singularity check; a failure is reported by
-        :meth:`_inverse` for the first ``h`` that fails."""
-        M = self._eye - np.asarray(hs)[:, None, None] * J
+        """``(I - h J)^-1`` for every ``h`` of ``hs``, in one batched call (LAPACK inverts
+        each matrix of the stack alone: the numbers of one call per matrix), or a
+        _StepFailure for the first ``h`` whose matrix is singular to working precision."""
+        M = self._eye - np.asarray(hs, dtype=float)[:, None, None] * J
         try:
             Minv = np.linalg.inv(M)
         except np.linalg.LinAlgError:
-            Minv = None
-        if Minv is not None and np.isfinite(Minv).all():
-            A = np.abs(M)
-            r = 1.0 / A.max(axis=2)
-            Ar = A * r[:, :, None]
-            c = 1.0 / Ar.max(axis=1)
-            cond = ((Ar * c[:, None, :]).sum(axis=1).max(axis=1)
-                    * (np.abs(Minv) / c[:, :, None] / r[:, None, :]).sum(axis=1).max(axis=1))
-            if np.all(cond <= _SINGULAR):
-                self.nlu += len(hs)
-                return list(Minv)
-        return [self._inverse(h, J) for h in hs]      # raises for the singular one
+            Minv, ok = None, np.zeros(len(hs), dtype=bool)
+        else:
+            # the condition number of each M with its rows and columns equilibrated
+            # (largest entry 1 in each), so that the units of the states do not matter
+            # (|M| r is |M r| exactly, as r > 0: one abs and one product fewer per step)
+            with np.errstate(invalid="ignore", over="ignore"):
+                A = np.abs(M)
+                r = 1.0 / A.max(axis=2)
+                Ar = A * r[:, :, None]
+                c = 1.0 / Ar.max(axis=1)
+                cond = ((Ar * c[:, None, :]).sum(axis=1).max(axis=1)
+                        * (np.abs(Minv) / c[:, :, None] / r[:, None, :]).sum(axis=1).max(axis=1))
+            ok = np.isfinite(Minv).all(axis=(1, 2)) & (cond <= _SINGULAR)
+        if ok.all():
+            self.nlu += len(hs)
+            return list(Minv)
+        bad = int(np.argmin(ok))               # the first singular one
+        self.nlu += bad + 1
+        raise _StepFailure(
+            f"the iteration matrix I - h*J (h = {hs[bad]:g}) is singular to working "
+            f"precision: h times an eigenvalue of the Jacobian is (close to) 1, the pole "
+            f"of backward Euler's R(z) = 1/(1 - z); choose another dt")
 
     # -- Newton's method ---------------------------------------------------------------
 
