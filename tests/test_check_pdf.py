@@ -218,6 +218,17 @@ def test_an_undefined_reference_in_the_log_fails(book: Path, monkeypatch: pytest
     assert check_pdf.undefined_references("LaTeX Warning: There were undefined references.")
 
 
+def test_a_character_without_a_glyph_fails(book: Path, monkeypatch: pytest.MonkeyPatch,
+                                            capsys: pytest.CaptureFixture) -> None:
+    """XeLaTeX leaves a gap for a character its font lacks (a Unicode gamma in math)."""
+    log = ('Missing character: There is no \u03b3 ("3B3) in font cmmi7!\n'
+           'Missing character: There is no \u03b3 ("3B3) in font cmmi7!\n'
+           "Missing character: There is no \uc6a9 (U+C6A9) in font [FreeMono.otf]/OT:script=latn\n")
+    assert check_pdf.check(_good_build(book, monkeypatch, log=log), None) == 1
+    assert ("2 character(s) printed as a gap (no glyph in the font): \u03b3 (U+03B3) in "
+            "cmmi7; \uc6a9 (U+C6A9) in [FreeMono.otf]/OT:script=latn") in capsys.readouterr().out
+
+
 def test_a_hyphenated_identifier_fails(book: Path, monkeypatch: pytest.MonkeyPatch,
                                        capsys: pytest.CaptureFixture) -> None:
     text = "\nMAT-\nLAB Python equivalent\nxla-\nbel ax.set_xlabel(...)\n"

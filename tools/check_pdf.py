@@ -7,6 +7,8 @@ Usage: python tools/check_pdf.py [--latex _build/latex] [--html _build/html]
 * no reference is left unresolved: no "??" anywhere in the text;
 * nothing runs off the page: no overfull box in the LaTeX log wider than
   ``MAX_OVERFULL_PT`` (the page margin is about 70 pt);
+* no character is printed as a gap: the LaTeX log reports no "Missing character" (a
+  glyph the font lacks, e.g. a Unicode Greek letter in math);
 * every figure and diagram is in it: the LaTeX source includes as many graphics as the
   notebooks have figure outputs;
 * tables print as tables: no table in its text form (columns under a rule of dashes)
@@ -142,6 +144,20 @@ def undefined_references(log: str) -> list[str]:
     return list(dict.fromkeys(found))
 
 
+_MISSING = re.compile(r"Missing character: There is no (.+?) in font ([^\n!]+)")
+
+
+def missing_characters(log: str) -> list[str]:
+    """The characters a font of the PDF has no glyph for (XeLaTeX leaves a gap there and
+    says so in its log): each as "char (U+XXXX) in font", once."""
+    found = []
+    for m in _MISSING.finditer(log):
+        char = m.group(1).split(" ")[0]
+        code = f"U+{ord(char):04X}" if len(char) == 1 else char
+        found.append(f"{char} ({code}) in {m.group(2).strip()}")
+    return list(dict.fromkeys(found))
+
+
 _CODE = re.compile(r"\\sphinxupquote\{((?:[^{}]|\{[^{}]*\})*)\}")
 _NAMES = ("MATLAB", "Simulink")
 _BROKEN = re.compile(r"(?<![\w.-])([A-Za-z_][A-Za-z0-9_]*)-\n\s*([A-Za-z0-9_]+)")
@@ -273,6 +289,10 @@ def check(latex: Path, html: Path | None) -> int:
     if undefined:
         failures.append(f"{len(undefined)} undefined reference(s) in the LaTeX log: "
                         + "; ".join(undefined[:5]))
+    gaps = missing_characters(log)
+    if gaps:
+        failures.append(f"{len(gaps)} character(s) printed as a gap (no glyph in the font): "
+                        + "; ".join(gaps[:5]))
     reading = subprocess.run(["pdftotext", "-raw", str(pdf), "-"], capture_output=True, text=True,
                              check=True).stdout
     hyphenated = hyphenated_identifiers(reading, identifiers(tex))

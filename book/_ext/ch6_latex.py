@@ -40,6 +40,10 @@ _PROBLEM_DOC = re.compile(r"(?:^|/)p(\d+)_(\d+)_[^/]*$")
 #: The LaTeX preamble of the book (after Sphinx's packages).
 PREAMBLE = r"""
 \usepackage{xltabular}
+% A character no font of the book has: the garbled "%" the solutions text prints, quoted
+% on the notes page. Its code point, instead of the gap XeLaTeX would leave.
+\usepackage{newunicodechar}
+\newunicodechar{용}{[U+C6A9]}
 \makeatletter
 % Numbers as the HTML book gives them: figures, tables, listings and equations restart
 % in every chapter, prefixed on a problem page ("6.27." -> Fig. 6.27.1, (6.27.1)).
