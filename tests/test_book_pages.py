@@ -238,3 +238,14 @@ def test_the_version_is_one_number_everywhere() -> None:
         "CITATION.cff's version differs from pyproject.toml's"
     assert ch6.__version__ == version, "src/ch6/__init__.py's __version__ differs"
     assert "{{ ch6_version }}" in (ROOT / "book" / "intro.md").read_text(encoding="utf-8")
+
+
+def test_a_long_formula_in_an_index_cell_may_break_at_its_relations_and_rows() -> None:
+    """An unbreakable formula made the claims index too wide for the page (check_site)."""
+    assert ch6_pages.md_cell("$G(s) = Z(s)/F_a(s) = 1/(ms^2 + k)$, from") == (
+        "$G(s)$ $= Z(s)/F_a(s)$ $= 1/(ms^2 + k)$, from")
+    assert ch6_pages.md_cell("$C = [0, 1; 1, 0]$") == "$C$ $= [0, 1;$ $1, 0]$"
+    # not inside braces or parentheses, nor a formula with \left or an environment
+    for whole in ("$x_{i=1}$", "$f(a = b)$", r"$\left( a = b \right)$",
+                  r"$\frac{a = b}{c}$"):
+        assert ch6_pages.md_cell(whole) == whole

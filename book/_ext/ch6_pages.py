@@ -419,12 +419,37 @@ _MD_SPECIAL = re.compile(r"([\\`*_\[\]<>|$&#{}~^])")
 _MATH = re.compile(r"(?<![\\$])\$(?!\s)([^$\n]+?)(?<![\s\\])\$(?!\$)")
 
 
+def breakable_math(math: str) -> list[str]:
+    """``math`` cut into pieces a line may break between: before each ``=`` and after each
+    ``;`` (a matrix row) that is outside braces and parentheses. A formula with ``\\left``
+    or an environment stays whole. In a table of many columns an unbreakable
+    ``G(s) = Z(s)/F_a(s) = 1/(ms^2 + bs + k)`` is what makes a column too wide."""
+    if "\\left" in math or "\\begin" in math:
+        return [math]
+    pieces, depth, start = [], 0, 0
+    for i, ch in enumerate(math):
+        if ch in "{(":
+            depth += 1
+        elif ch in "})":
+            depth -= 1
+        elif depth == 0 and ch == "=" and i > start and math[start:i].strip():
+            pieces.append(math[start:i].rstrip())
+            start = i
+        elif depth == 0 and ch == ";" and math[i + 1:].strip():
+            pieces.append(math[start:i + 1])
+            start = i + 1
+    pieces.append(math[start:].strip())
+    return [p for p in pieces if p]
+
+
 def md_cell(text: str) -> str:
-    """Text for a Markdown table cell: Markdown is escaped, ``$...$`` stays math."""
+    """Text for a Markdown table cell: Markdown is escaped, ``$...$`` stays math, cut
+    where a line may break (:func:`breakable_math`)."""
     out, pos = [], 0
     for m in _MATH.finditer(text):
         out.append(_MD_SPECIAL.sub(r"\\\1", text[pos:m.start()]))
-        out.append("$" + m[1].replace("|", r"\vert ") + "$")
+        out.append(" ".join("$" + piece.replace("|", r"\vert ") + "$"
+                            for piece in breakable_math(m[1])))
         pos = m.end()
     out.append(_MD_SPECIAL.sub(r"\\\1", text[pos:]))
     return "".join(out).replace("\n", " ")
