@@ -121,15 +121,19 @@ def test_an_integrator_whose_input_is_not_its_state_over_time_fails():
         d.check_units(P)
 
 
+def _feedback_loop(title, name, block_type, x0=0.0, **params):
+    """x' = f(x): Integrator "x" fed by block ``name`` of its own output, and a Scope."""
+    d = Diagram(title)
+    d.add("x", "Integrator", initial_condition=x0, state="x")
+    d.add(name, block_type, **params)
+    d.add("Scope", "Scope")
+    d.connect(name, "x").connect("x", name).connect("x", "Scope")
+    return d
+
+
 def test_plain_numbers_need_declarations_and_declarations_are_checked():
     P = _params()
-    d = Diagram("fcn")
-    d.add("x", "Integrator", initial_condition=0.0, state="x")
-    d.add("f", "Fcn", expression="-3*u")
-    d.add("Scope", "Scope")
-    d.connect("f", "x")
-    d.connect("x", "f")
-    d.connect("x", "Scope")
+    d = _feedback_loop("fcn", "f", "Fcn", expression="-3*u")
     with pytest.raises(DiagramError, match="no unit reaches"):
         d.check_units(P)
     with pytest.raises(DiagramError, match="Integrator block 'x'"):
@@ -295,13 +299,7 @@ def test_a_dimensionless_system_has_a_dimensionless_time():
     P = Parameters("nd")
     P.add("a", 2.0, "1", "assumed")
     P.add("x0", 1.0, "1", "assumed")
-    d = Diagram("x' = -a x")
-    d.add("g", "Gain", gain=-P.a)
-    d.add("x", "Integrator", initial_condition=P.x0, state="x")
-    d.add("Scope", "Scope")
-    d.connect("g", "x")
-    d.connect("x", "g")
-    d.connect("x", "Scope")
+    d = _feedback_loop("x' = -a x", "g", "Gain", x0=P.x0, gain=-P.a)
     with pytest.raises(DiagramError, match="must be 1/s"):
         d.check_units(P)
     assert str(d.check_units(P, time="1")).startswith("3 wires")
