@@ -23,6 +23,7 @@ import numpy as np
 import scipy
 from scipy.integrate import solve_ivp
 
+import ch6.solvers.base as base
 from ch6 import ODE1BE, ODE4, ODE14X
 from ch6.blocks import pulse
 
@@ -64,20 +65,15 @@ CASES = [
 ]
 
 
-def teval_bookkeeping(f, span, y0, dt, t_eval) -> None:
-    """ODE4's steps plus only what solve_ivp does per step for t_eval (searchsorted and a
-    slice of t_eval), with no dense output at all: the floor of the t_eval mode."""
-    solver = ODE4(f, span[0], np.asarray(y0, dtype=float), span[1], dt=dt)
-    ts, ys, i = [], [], 0
-    while solver.status == "running":
-        solver.step()
-        j = np.searchsorted(t_eval, solver.t, side="right")
-        step = t_eval[i:j]
-        if step.size > 0:
-            ts.append(step)
-            ys.append(solver.y[:, None])
-            i = j
-    np.hstack(ts), np.hstack(ys)
+def one_step_per_call(f, span, y0, dt, t_eval):
+    """solve_ivp with t_eval as it was before block steps: one ODE4 step per step() call,
+    so solve_ivp's per-call bookkeeping (searchsorted, a slice, an interpolant) is paid
+    per step (ch6.solvers.base.BLOCK_STEPS = 1)."""
+    keep, base.BLOCK_STEPS = base.BLOCK_STEPS, 1
+    try:
+        return solve_ivp(f, span, y0, method=ODE4, dt=dt, t_eval=t_eval)
+    finally:
+        base.BLOCK_STEPS = keep
 
 
 def best_of(fn, repeats: int) -> float:
@@ -115,12 +111,13 @@ def main() -> None:
             print(f"{name:38s} {t_ref.size - 1:7d} {times['bare']:9.3f}s {times['ivp']:9.3f}s "
                   f"{times['ivp'] / times['bare']:6.2f} {diff:9.1e}  {mode}")
             if "t_eval" in kw:
-                floor = min(best_of(lambda: teval_bookkeeping(f, span, y0, dt, t_ref), 1)
-                            for _ in range(args.repeats))
-                print(f"{name:38s} {t_ref.size - 1:7d} {times['bare']:9.3f}s {floor:9.3f}s "
-                      f"{floor / times['bare']:6.2f} {'':9s}  floor of the t_eval mode")
-    print("floor: ODE4's steps with only solve_ivp's own per-step t_eval bookkeeping "
-          "(searchsorted, a slice),\nno dense output; what t_eval costs above it is ours.")
+                single = min(best_of(lambda: one_step_per_call(f, span, y0, dt, t_ref), 1)
+                             for _ in range(args.repeats))
+                print(f"{name:38s} {t_ref.size - 1:7d} {times['bare']:9.3f}s {single:9.3f}s "
+                      f"{single / times['bare']:6.2f} {'':9s}  t_eval, one step per call")
+    print(f"t_eval: solve_ivp reads the solver only at the t_eval points, so ODE4 takes up to "
+          f"{base.BLOCK_STEPS} steps\nper call there (ch6.solvers.base); 'one step per call' "
+          f"is the same run without that.")
     print("max |dy|: largest difference between the two results. It is round-off for a smooth "
           "RHS; with the\n"
           "pulse it is the bare loop's error: its last stage sees the input from the wrong side "

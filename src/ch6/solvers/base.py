@@ -5,20 +5,36 @@ the right-hand side's values), lays out the step grid, takes the steps, reports 
 and hands out the dense output. A solver family adds only ``_step_impl`` (one step) and,
 where it differs from the cubic Hermite one, ``_dense_output_impl``. This module is the
 one place that uses a private class of scipy (``ConstantDenseOutput``, for a run of
-zero length).
+zero length) and the one place that looks at how ``solve_ivp`` drives a solver (block
+steps, below).
+
+Block steps. ``solve_ivp`` called with ``t_eval`` (and without ``events``) reads a solver
+only through its dense output at the points of ``t_eval``; its own bookkeeping per
+``step()`` call (a ``searchsorted`` on ``t_eval``, a slice, an interpolant) then costs
+about as much as an RK4 step of a small model. So there, and only there, a solver whose
+dense output is the cubic Hermite one takes up to ``BLOCK_STEPS`` steps per ``step()``
+call and hands out one interpolant over all of them (:class:`BlockHermiteDenseOutput`),
+which gives every point the same value, bit for bit, as the one-step interpolant of the
+step that holds it. The steps themselves are the same steps. A block ends early before
+a step that fails, so the failure is reported from the same step as without blocks. The
+mode is read once, at the first step, from the calling ``solve_ivp``'s arguments; any
+other caller (a loop calling ``step()``, ``solve_ivp`` without ``t_eval`` or with
+``events``) gets one step per call. ``tests/solvers/test_blocks.py`` checks all this,
+and fails if a scipy release changes ``solve_ivp`` so that the mode no longer engages.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from fractions import Fraction
 from typing import Any, Callable
 
 import numpy as np
-from scipy.integrate import DenseOutput, OdeSolver
+from scipy.integrate import DenseOutput, OdeSolver, solve_ivp
 from scipy.integrate._ivp.base import ConstantDenseOutput
 
-from .dense import HermiteDenseOutput
+from .dense import BlockHermiteDenseOutput, HermiteDenseOutput
 
 __all__ = ["LeftLimit", "FixedStepSolver"]
 
@@ -31,6 +47,22 @@ _IGNORED_OPTIONS = frozenset({"rtol", "atol", "max_step", "first_step", "jac", "
 #: itself cannot overflow unless one step multiplies the state by more than 1e54.
 _BOUND = 1e100
 _BOUND_SQ = _BOUND * _BOUND
+
+#: Steps per ``step()`` call where solve_ivp reads only ``t_eval`` (see the module text).
+BLOCK_STEPS = 64
+
+
+def _block_steps(solver: "FixedStepSolver", caller: Any) -> int:
+    """How many steps ``solver.step()`` may take per call, from the frame that calls it:
+    ``BLOCK_STEPS`` when that is scipy's ``solve_ivp`` with ``t_eval`` and no ``events``,
+    and the solver's dense output is the per-step cubic Hermite one; else 1."""
+    if (caller is None or caller.f_code is not solve_ivp.__code__
+            or type(solver)._dense_output_impl is not FixedStepSolver._dense_output_impl):
+        return 1
+    args = caller.f_locals
+    if args.get("t_eval", None) is None or args.get("events", None) is not None:
+        return 1
+    return BLOCK_STEPS
 
 
 def _describe(value: Any) -> str:
@@ -215,6 +247,8 @@ class FixedStepSolver(OdeSolver):
         self.nfev = 1
         self.y_old = None
         self.f_old = None
+        self._block = 0          # steps per step() call: decided at the first call
+        self._block_data: tuple | None = None   # (ts, ys, fs) of the last block step
 
     def _lay_out_grid(self, t0: float, t_bound: float, exact: bool) -> None:
         """The step grid and ``n_steps``; with ``exact``, a whole number of steps or an error."""
@@ -268,7 +302,8 @@ class FixedStepSolver(OdeSolver):
         self._step_impl()
 
     def step(self) -> str | None:
-        """Take one fixed step (a leaner version of :meth:`OdeSolver.step`)."""
+        """Take one fixed step (a leaner version of :meth:`OdeSolver.step`); under
+        ``solve_ivp`` with ``t_eval``, up to ``BLOCK_STEPS`` of them (module text)."""
         if self.status != "running":
             raise RuntimeError("Attempt to step on a failed or finished solver.")
         t = self.t
@@ -277,18 +312,48 @@ class FixedStepSolver(OdeSolver):
             self.t = self.t_bound
             self.status = "finished"
             return None
+        if self._block != 1:
+            if not self._block:
+                self._block = _block_steps(self, sys._getframe(1))
+            if self._block > 1:
+                return self._step_block(t)
+        success, message = self._checked_step()
+        if not success:
+            self.status = "failed"
+            return message
+        self.t_old = t
+        if self._k >= self.n_steps:
+            self.status = "finished"
+        return None
+
+    def _checked_step(self) -> tuple[bool, str | None]:
+        """``_step_impl`` with the clear errors and numpy's warnings as failures."""
         try:
-            success, message = self._step_impl()
+            return self._step_impl()
         except (TypeError, ValueError):
             self._diagnose()   # raises a clear error if the RHS returned nonsense
             raise
         except (RuntimeWarning, FloatingPointError) as exc:  # numpy warnings as errors
             success, message = self._fail(self._next_time())
-            message = f"{message} (numpy: {exc})"
-        if not success:
-            self.status = "failed"
-            return message
+            return success, f"{message} (numpy: {exc})"
+
+    def _step_block(self, t: float) -> str | None:
+        """Up to ``self._block`` steps from ``t``; a failing step ends the block before
+        it (and fails on the next call), so a failure is the same as step by step."""
+        ts, ys, fs = [t], [self.y], [self.f]
+        last = min(self.n_steps, self._k + self._block)
+        while self._k < last:
+            success, message = self._checked_step()
+            if not success:
+                if len(ts) == 1:
+                    self.status = "failed"
+                    return message
+                break
+            ts.append(self.t)
+            ys.append(self.y)
+            fs.append(self.f)
         self.t_old = t
+        self._block_data = (ts, ys, fs) if len(ts) > 2 else None
         if self._k >= self.n_steps:
             self.status = "finished"
         return None
@@ -328,6 +393,8 @@ class FixedStepSolver(OdeSolver):
             raise RuntimeError("Dense output is available after a successful step was made.")
         if self.t == t_old or self.n == 0:
             return ConstantDenseOutput(t_old, self.t, self.y)
+        if self._block_data is not None and self._block_data[0][0] == t_old:
+            return BlockHermiteDenseOutput(*self._block_data)
         return self._dense_output_impl()
 
     def _dense_output_impl(self) -> DenseOutput:

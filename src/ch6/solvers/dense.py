@@ -11,7 +11,8 @@ from typing import Any
 import numpy as np
 from scipy.integrate import DenseOutput
 
-__all__ = ["HermiteDenseOutput", "LinearDenseOutput", "PolyDenseOutput"]
+__all__ = ["BlockHermiteDenseOutput", "HermiteDenseOutput", "LinearDenseOutput",
+           "PolyDenseOutput"]
 
 _EPS = float(np.finfo(float).eps)
 #: A time this many units of round-off from a step end *is* the step end.
@@ -23,10 +24,12 @@ class HermiteDenseOutput(DenseOutput):
 
     Grid points (to within a few units of round-off) return the stored step values.
 
-    solve_ivp with ``t_eval`` creates one of these after every step that holds a point
-    of ``t_eval`` and calls it at once, usually at the one point that is the step's end.
-    So creating it only keeps references (no arithmetic), and a call at the step end
-    returns the step's value without interpolating.
+    A solver stepping one step per call (``events``, ``dense_output=True`` without
+    ``t_eval``, a hand-written loop) hands out one of these per step, and solve_ivp with
+    ``t_eval`` would call it at once, usually at the one point that is the step's end. So
+    creating it only keeps references (no arithmetic), and a call at the step end
+    returns the step's value without interpolating. (With ``t_eval`` the solvers take
+    block steps and hand out a :class:`BlockHermiteDenseOutput` instead.)
     """
 
     __slots__ = ("t_old", "t", "y_old", "y", "f_old", "f")
@@ -114,3 +117,51 @@ class PolyDenseOutput(HermiteDenseOutput):
         p = np.cumprod(np.tile(x, (self.Q.shape[1], 1)), axis=0)
         return self.y_old[:, None] + h * (self.Q @ p)
 
+
+
+class BlockHermiteDenseOutput(DenseOutput):
+    """The cubic Hermite interpolants of several consecutive steps, as one.
+
+    ``ts``, ``ys``, ``fs``: the times, states and slopes at the block's step ends, from
+    its start. A point gets exactly what :class:`HermiteDenseOutput` of the step holding
+    it gives (the stored step value within round-off of a step end, else the same
+    arithmetic), so a run in block steps (:mod:`ch6.solvers.base`) and one step by step
+    agree bit for bit. Points on the step grid, the usual ``t_eval``, are read straight
+    from the stored steps.
+    """
+
+    def __init__(self, ts: list, ys: list, fs: list) -> None:
+        super().__init__(ts[0], ts[-1])
+        self.ts = np.array(ts)
+        self.ys = np.array(ys).T          # (n, steps + 1)
+        self._fs = fs
+        self._f: np.ndarray | None = None
+
+    def _call_impl(self, t: np.ndarray) -> np.ndarray:
+        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        T = self.ts
+        if T[-1] < T[0]:                    # a backward run: search the reversed grid
+            i = T.size - 1 - np.searchsorted(T[::-1], tt, side="right")
+        else:
+            i = np.searchsorted(T, tt, side="left") - 1
+        i = np.clip(i, 0, T.size - 2)       # the step (T[i], T[i+1]] holds the point
+        t0, t1 = T[i], T[i + 1]
+        scale = _GRID_ULPS * _EPS * np.maximum(np.abs(t0), np.abs(t1))
+        at0, at1 = np.abs(tt - t0) <= scale, np.abs(tt - t1) <= scale
+        if (at0 | at1).all():               # grid points: the stored values
+            y = self.ys[:, np.where(at1, i + 1, i)]
+        else:
+            if self._f is None:
+                self._f = np.array(self._fs).T
+            y0, y1, f0, f1 = self.ys[:, i], self.ys[:, i + 1], self._f[:, i], self._f[:, i + 1]
+            h = t1 - t0
+            x = (tt - t0) / h
+            x2 = x * x
+            h00 = (1.0 + 2.0 * x) * (1.0 - x) ** 2
+            h10 = x * (1.0 - x) ** 2
+            h01 = x2 * (3.0 - 2.0 * x)
+            h11 = x2 * (x - 1.0)
+            y = y0 * h00 + (h * f0) * h10 + y1 * h01 + (h * f1) * h11
+            y[:, at0] = y0[:, at0]
+            y[:, at1] = y1[:, at1]
+        return y[:, 0] if np.ndim(t) == 0 else y
