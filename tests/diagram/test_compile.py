@@ -90,3 +90,66 @@ def test_signal_falls_back_to_points_where_a_block_takes_only_scalars():
     assert sim._signal_vectorised(("ss", 1), t, y) is None
     assert np.allclose(sim.signal("scope", t, y), np.exp(-t) + 0.5 * np.sin(2 * t),
                        rtol=1e-15, atol=0)
+
+
+def _same_bits(sim, t, x) -> bool:
+    return sim.rhs(t, x).tobytes() == sim._rhs_reference(t, x).tobytes()
+
+
+def test_generated_rhs_is_the_block_by_block_one_bit_for_bit():
+    """rhs() runs one generated function (Gain and Sum inlined, linear blocks unrolled);
+    it gives the numbers of the block-by-block evaluation, bit for bit, for every kind
+    of block it treats on its own: scalar and matrix Gain, Sum with a ``|``, a vector
+    Integrator, Transfer Fcn with and without feedthrough, State-Space, Derivative,
+    Mux and Demux, a Fcn, a subsystem."""
+    inner = Diagram("sub")
+    inner.add("in", "Inport", port=1).add("g", "Gain", gain=-1.7).add("out", "Outport", port=1)
+    inner.connect("in", "g").connect("g", "out")
+    d = Diagram()
+    d.add("u", "Sine Wave", amplitude=0.1, frequency=10.0).add("g", "Gain", gain=3.0)
+    d.add("du", "Derivative").add("sub", "Subsystem", diagram=inner)
+    d.add("tf", "Transfer Fcn", numerator=[0.02, 0.0], denominator=[0.02, 1.0])
+    d.add("tf2", "Transfer Fcn", numerator=[1.0], denominator=[0.3, 1.0, 2.0])
+    d.add("ss", "State-Space", A=[[0, 1], [-4, -3]], B=[[0], [1]], C=[[1, 0]], D=[[0]],
+          initial_conditions=[0.0175, 0.02])
+    d.add("mux", "Mux", inputs=2).add("K", "Gain", gain=[[1.0, -2.0], [0.5, 3.0]])
+    d.add("vec", "Integrator", initial_condition=[1.0, 2.0]).add("dm", "Demux", outputs=2)
+    d.add("s", "Sum", signs="+|-+").add("f", "Fcn", expression="u**2 - 1")
+    d.add("int", "Integrator").add("int2", "Integrator")
+    d.connect("u", "g").connect("g", "du").connect("du", "s:1").connect("u", "tf")
+    d.connect("tf", "ss").connect("ss", "s:2").connect("tf2", "s:3").connect("s", "int")
+    d.connect("int", "tf2").connect("int", "mux:1").connect("tf", "mux:2")
+    d.connect("mux", "K").connect("K", "vec").connect("vec", "dm")
+    d.connect("dm:2", "f").connect("f", "sub").connect("sub", "int2")
+    sim = d.compile()
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        t, x = float(rng.uniform(0, 3)), rng.normal(size=sim.n_states)
+        assert _same_bits(sim, t, x)
+
+
+def test_generated_rhs_matches_on_every_stored_diagram():
+    """The book's diagrams (what the Xcos export runs for its Scope ranges): the
+    generated rhs is the block-by-block one bit for bit along random states."""
+    import ch6_stored as stored
+    from ch6.diagram import DiagramError
+    n = 0
+    for s in stored.read_all(ROOT / "book" / "problems"):
+        try:
+            sim = s.diagram.compile()
+        except DiagramError:
+            continue
+        rng = np.random.default_rng(0)
+        for _ in range(5):
+            t, x = float(rng.uniform(0, s.t_end)), sim.x0 + 0.1 * rng.normal(size=sim.n_states)
+            try:
+                with np.errstate(all="ignore"):
+                    ref = sim._rhs_reference(t, x).tobytes()
+            except (ValueError, ZeroDivisionError) as exc:
+                with pytest.raises(type(exc)):
+                    sim.rhs(t, x)
+                continue
+            with np.errstate(all="ignore"):
+                assert sim.rhs(t, x).tobytes() == ref, s.name
+            n += 1
+    assert n > 100

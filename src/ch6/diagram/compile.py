@@ -102,6 +102,30 @@ def _order(deps: dict[str, set[str]]) -> list[str]:
     return order
 
 
+def _inline(b: Block) -> Callable[[str, list[str]], str] | None:
+    """For a scalar Gain or a Sum, the code of its output list (gain constant, input
+    expressions -> code) with the arithmetic of its ``output`` (``g * u`` for
+    :func:`~ch6.diagram.blocktypes.mathops._gain`; ``0.0 + u1 - u2 ...`` left to right
+    for :func:`~ch6.diagram.blocktypes.mathops.signed_sum`): the same operations in
+    the same order, so the same numbers bit for bit; None for any other block."""
+    if b.type == "Gain" and np.ndim(b.params["gain"]) == 0:
+        return lambda g, u: f"[{g} * {u[0]}]"
+    if b.type == "Sum":
+        signs = b.params["signs"].replace("|", "")
+
+        def code(g: str, u: list[str]) -> str:
+            total = "0.0"
+            for sign, v in zip(signs, u):
+                total = f"({total} {'+' if sign == '+' else '-'} {v})"
+            return f"[{total}]"
+        return code
+    return None
+
+
+def _vector(u: Any) -> np.ndarray:
+    return np.atleast_1d(np.asarray(u, dtype=float))
+
+
 class CompiledDiagram:
     """A diagram compiled to ``f(t, x)``: the Integrators' (and linear blocks') states.
 
@@ -205,6 +229,15 @@ class CompiledDiagram:
         if x.shape != (self.n_states,):
             raise DiagramError(f"state has shape {x.shape}; this diagram has "
                                f"{self.n_states} states {self.state_names}")
+        fast = self.__dict__.get("_fast")
+        if fast is None:
+            fast = self._fast = self._straight_line()
+        return fast(t, x)
+
+    def _rhs_reference(self, t: Any, x: Any) -> np.ndarray:
+        """``rhs`` block by block through :meth:`_evaluate` (what :meth:`_straight_line`
+        unrolls; the tests compare the two bit for bit)."""
+        x = np.asarray(x, dtype=float)
         sig = self._evaluate(t, x)
         dx = np.zeros(self.n_states)
         for n, idx in self._index.items():
@@ -216,6 +249,80 @@ class CompiledDiagram:
                 u = np.atleast_1d(np.asarray(u, dtype=float))
                 dx[idx] = ss.A @ x[idx] + ss.B @ u
         return dx
+
+    def _straight_line(self) -> Callable[[Any, np.ndarray], np.ndarray]:
+        """``f(t, x)`` as one generated Python function: the same calls as
+        :meth:`_rhs_reference` (each block's ``output`` with the same arguments, in
+        the same order, so the same numbers bit for bit), without its per-block
+        look-ups (dicts keyed by port, the block type's spec, the branches on the
+        block kind), which cost more than most blocks' arithmetic in an ODE4 run."""
+        env: dict[str, Any] = {"_zeros": np.zeros, "_n": self.n_states,
+                               "_vec": _vector, "_atl": np.atleast_1d}
+        slot: dict[Port, str] = {}
+        lines: list[str] = []
+
+        def const(name: str, value: Any) -> str:
+            env[name] = value
+            return name
+
+        def state(j: int, idx: list[int]) -> str:
+            """The states ``idx`` as ``x[...]`` reads them (a list index: a copy)."""
+            return f"x[{idx[0]}]" if len(idx) == 1 else f"x[{const(f'_q{j}', idx)}]"
+
+        for j, n in enumerate(self.order):
+            b = self._blocks[n]
+            u = "[" + ", ".join(slot[s] for s in self._inputs[n]) + "]" \
+                if n in self._direct else "[]"
+            if b.spec.stateful and n not in self._ss:         # an Integrator
+                lines.append(f"s{j}_1 = {state(j, self._index[n])}")
+                slot[(n, 1)] = f"s{j}_1"
+                continue
+            if b.spec.stateful:           # Transfer Fcn, State-Space: _state_output
+                ss = self._ss[n]
+                y = (f"{const(f'_C{j}', ss.C)} @ x[{const(f'_i{j}', self._index[n])}] + "
+                     + (f"{const(f'_D{j}', ss.D)} @ _atl({slot[self._inputs[n][0]]})"
+                        if n in self._direct else "0.0"))
+                lines.append(f"y{j} = {y}")
+                call = f"[y{j}[0] if y{j}.size == 1 else y{j}]"
+            elif b.type == "Derivative":
+                call = (f"[{const(f'_d{j}', self._derivative)}"
+                        f"(*{const(f'_p{j}', self._inputs[n][0])}, t)]")
+            elif _inline(b) is not None:
+                call = _inline(b)(const(f"_k{j}", b.params.get("gain")),
+                                  [slot[s] for s in self._inputs[n]])
+            else:
+                call = f"{const(f'_f{j}', b.spec.output)}({const(f'_b{j}', b)}, t, {u})"
+            ports = sorted({k for (src, k) in self._all_sources() if src == n})
+            if not ports:
+                lines.append(call)
+                continue
+            lines.append(f"y{j} = {call}")
+            for k in ports:
+                lines.append(f"s{j}_{k} = y{j}[{k - 1}]")
+                slot[(n, k)] = f"s{j}_{k}"
+        lines.append("dx = _zeros(_n)")
+        for j, (n, idx) in enumerate(self._index.items()):
+            u = slot[self._inputs[n][0]]
+            if n not in self._ss:
+                if idx == list(range(idx[0], idx[0] + len(idx))):
+                    lines.append(f"dx[{idx[0]}:{idx[0] + len(idx)}] = {u}")
+                else:
+                    lines.append(f"dx[{const(f'_x{j}', idx)}] = {u}")
+            else:
+                ss = self._ss[n]
+                lines.append(f"dx[{const(f'_x{j}', idx)}] = {const(f'_A{j}', ss.A)} @ "
+                             f"x[_x{j}] + {const(f'_B{j}', ss.B)} @ _vec({u})")
+        lines.append("return dx")
+        code = "def _rhs(t, x):\n" + "".join(f"    {ln}\n" for ln in lines)
+        exec(compile(code, f"<ch6 diagram rhs {id(self):x}>", "exec"), env)
+        return env["_rhs"]
+
+    def _all_sources(self) -> set[Port]:
+        """Every output port some block reads."""
+        got = self.__dict__.get("_sources")
+        if got is None:
+            got = self._sources = {s for srcs in self._inputs.values() for s in srcs}
+        return got
 
     __call__ = rhs
 
