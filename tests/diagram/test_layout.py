@@ -107,3 +107,81 @@ def test_a_mux_into_a_scope_is_swapped_one_into_other_blocks_is_not():
     d = _crossed_mux("Demux")                  # the Demux reads the vector by position
     d.layout()
     assert {w.src: w.dst_port for w in d._wires if w.dst == "m"} == {"a": 2, "b": 1}
+
+
+def _geometry(lay) -> tuple:
+    return ([w.points for w in lay.wires], lay.dots, [(t.text, t.x, t.y) for t in lay.labels],
+            {n: (b.x, b.y, b.w, b.h, [(p.x, p.y) for p in b.inputs],
+                 [(t.text, t.x, t.y) for t in b.texts + b.captions])
+             for n, b in lay.blocks.items()}, lay.bounds)
+
+
+def test_a_layout_is_computed_once_per_content_and_an_edit_gives_the_new_one(
+        mass_spring_damper, monkeypatch):
+    """layout() keeps the layout of each content (blocks, parameters, hints, wires,
+    labels): the same diagram, or another with the same content, gets a copy without
+    laying it out again; any edit (a parameter in place, a hint, a label, a block, a
+    subsystem's block) is a new content, laid out anew."""
+    from ch6.diagram import layout as LY
+
+    calls = []
+    real = LY._layout
+    monkeypatch.setattr(LY, "_layout", lambda d: calls.append(1) or real(d))
+    LY._CACHE.clear()
+    d = mass_spring_damper()
+    first = d.layout()
+    n = len(calls)
+    assert n >= 1
+    again = mass_spring_damper().layout()                     # the same content
+    assert len(calls) == n and _geometry(again) == _geometry(first)
+    again.wires[0].points.append((99.0, 99.0))                # a copy: the cache keeps its own
+    assert _geometry(d.layout()) == _geometry(first) and len(calls) == n
+
+    d._blocks["k_m"].params["gain"] = 1e12                    # an edit in place: -K-, wider
+    wide = d.layout()
+    assert len(calls) > n and _geometry(wide) != _geometry(first)
+    assert _geometry(wide) == _geometry(real(d))               # the new layout
+    m = len(calls)
+    d._wires[-1] = LY.replace(d._wires[-1], label="$y$")      # a wire's label
+    assert _geometry(d.layout()) == _geometry(real(d)) and len(calls) > m
+    m = len(calls)
+    d._blocks["scope"] = LY.replace(d._blocks["scope"], at=(5, 1))     # a hint
+    moved = d.layout()
+    assert len(calls) > m and moved.blocks["scope"].y != wide.blocks["scope"].y
+
+    inner = Diagram("sub").add("i", "Inport", port=1).add("g", "Gain", gain=2.0)
+    inner.add("o", "Outport", port=1).connect("i", "g").connect("g", "o")
+    top = Diagram("top").add("c", "Constant", value=1.0).add("s", "Subsystem", diagram=inner)
+    top.add("y", "Scope").connect("c", "s").connect("s", "y")
+    before = top.layout()
+    inner.add("i2", "Inport", port=2)             # inside: the subsystem gets a 2nd input
+    after = top.layout()
+    assert _geometry(after) == _geometry(real(top)) != _geometry(before)
+
+
+def test_the_layout_of_every_stored_diagram_is_the_uncached_one():
+    """The cached layout (and its Sum swaps) is the one computed without the cache, for
+    every diagram of the book."""
+    import ch6_stored as stored
+    from ch6.diagram import layout as LY
+
+    for s in stored.read_all(ROOT / "book" / "problems"):
+        LY._CACHE.clear()
+        d = s.diagram
+        cached = d.layout()
+        fresh = LY._layout(d)                 # after the swaps: nothing left to swap
+        assert _geometry(cached) == _geometry(fresh), s.name
+        assert _geometry(d.layout()) == _geometry(cached), s.name
+
+
+def test_the_unrolled_search_finds_the_paths_of_the_step_by_step_one(monkeypatch):
+    """route._search writes the step costs out in its loop; it finds exactly the paths
+    route._search_reference (through _step_cost) finds, on every stored diagram."""
+    import ch6_stored as stored
+    from ch6.diagram import layout as LY
+    from ch6.diagram import route as R
+
+    diagrams = [s.diagram for s in stored.read_all(ROOT / "book" / "problems")]
+    fast = [_geometry(LY._layout(d)) for d in diagrams]
+    monkeypatch.setattr(R, "_search", R._search_reference)
+    assert [_geometry(LY._layout(d)) for d in diagrams] == fast

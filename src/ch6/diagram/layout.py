@@ -14,8 +14,14 @@ also importable from here).
 
 from __future__ import annotations
 
+import json
+from collections import OrderedDict
+from copy import deepcopy
 from dataclasses import dataclass, replace
 from itertools import combinations
+from typing import Any
+
+import numpy as np
 
 
 from .blocktypes import DiagramError, glyph
@@ -230,9 +236,71 @@ def _block(b, s: _Size, cx: float, cy: float, sides: list[str] | None) -> BlockL
 
 def layout(diagram) -> Layout:
     """Place, route and label ``diagram`` (see the module docstring), with the inputs
-    of its Sums in the order that crosses fewest wires (:func:`reorder_sums`)."""
-    lay = _layout(diagram)
-    return reorder_sums(diagram, lay)
+    of its Sums in the order that crosses fewest wires (:func:`reorder_sums`).
+
+    A diagram laid out before, or one with the same content (:func:`content_key`),
+    gets a copy of the layout computed then (:func:`_layout_cached`)."""
+    shared = _layout_cached(diagram)
+    lay = reorder_sums(diagram, shared)
+    return deepcopy(shared) if lay is shared else lay
+
+
+#: The most layouts :func:`_layout_cached` keeps.
+CACHE_SIZE = 512
+_CACHE: OrderedDict[str, Layout] = OrderedDict()
+
+
+def _layout_cached(diagram) -> Layout:
+    """:func:`_layout` of ``diagram``, computed once per content (:func:`content_key`:
+    any change of a block, parameter, hint, wire or label, in a subsystem too, is
+    another key). The Layout returned is shared: read it, or copy it to change it."""
+    key = content_key(diagram)
+    lay = _CACHE.get(key)
+    if lay is None:
+        lay = _CACHE[key] = _layout(diagram)
+        if len(_CACHE) > CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    else:
+        _CACHE.move_to_end(key)
+    return lay
+
+
+def content_key(diagram) -> str:
+    """Everything :func:`_layout` reads of ``diagram``, as one string: its title; each
+    block's name, type, parameters (a subsystem's diagram by its own key; a parameter
+    that remembers its expression, with the expression), ``at``, ``flip`` and shown
+    name, in order; each wire's ends and label, in order."""
+    return json.dumps(_key_of(diagram), separators=(",", ":"))
+
+
+def _key_of(diagram) -> list:
+    return [diagram.title,
+            [[b.name, b.type, {k: _key_value(v) for k, v in b.params.items()},
+              _key_value(b.at), bool(b.flip), b.display_name]
+             for b in diagram._blocks.values()],
+            [[w.src, w.src_port, w.dst, w.dst_port, w.label] for w in diagram._wires]]
+
+
+def _key_value(v: Any) -> Any:
+    """A parameter as JSON data that tells apart every value the layout could draw
+    differently (type and exact value; a float by its hex digits)."""
+    if v is None or isinstance(v, (str, bool)):
+        return v
+    if type(v) is int:
+        return ["int", v]
+    if type(v) is float:
+        return ["float", v.hex()]
+    if isinstance(v, (list, tuple)):
+        return [type(v).__name__, [_key_value(x) for x in v]]
+    if isinstance(v, dict):
+        return ["dict", [[_key_value(k), _key_value(x)] for k, x in v.items()]]
+    if isinstance(v, np.ndarray):
+        return ["ndarray", v.dtype.str, list(v.shape), _key_value(v.ravel().tolist())]
+    if hasattr(v, "_blocks") and hasattr(v, "_wires"):       # a subsystem's diagram
+        return ["diagram", _key_of(v)]
+    if isinstance(v, float):                # a float that remembers its expression
+        return [type(v).__qualname__, float(v).hex(), str(getattr(v, "expr", ""))]
+    return [type(v).__qualname__, repr(v)]
 
 
 def _swappable(diagram, b) -> bool:
@@ -257,6 +325,7 @@ def reorder_sums(diagram, lay: Layout) -> Layout:
     replaced, not changed in place (a diagram compiled before keeps its own). A second
     layout finds nothing to swap: the result is the same on every run.
     """
+    given = lay
     best = _cost(lay)
     while best[0] > 0:
         found = None
@@ -264,7 +333,7 @@ def reorder_sums(diagram, lay: Layout) -> Layout:
             fed = {w.dst_port for w in diagram._wires if w.dst == b.name}
             for i, j in combinations(sorted(fed), 2):
                 undo = _swap_inputs(diagram, b.name, i, j)
-                trial = _layout(diagram)
+                trial = _layout_cached(diagram)
                 cost = _cost(trial)
                 if cost[0] < best[0] and cost[1] < best[1] - 1e-9 and (
                         found is None or cost[1] < found[0][1] - 1e-9):
@@ -274,7 +343,7 @@ def reorder_sums(diagram, lay: Layout) -> Layout:
             break
         best, lay, (name, i, j) = found
         _swap_inputs(diagram, name, i, j)
-    return lay
+    return lay if lay is given else deepcopy(lay)    # a trial is shared (cached)
 
 
 #: What a crossing costs against the length of the wires (drawing units).

@@ -103,8 +103,77 @@ class _Grid:
         return False
 
 
+#: Per direction of DIRS: the step, the key of the grid edge it runs along (offset
+#: from the node it leaves, ``_Grid.edge_key``) and the keys of the two edges beside
+#: that one (``_Grid.beside``), so that the search computes no keys.
+_STEPS = tuple((d, (min(d[0], 0), min(d[1], 0), 0 if d[1] == 0 else 1),
+                tuple((min(d[0], 0) + s * (d[1] != 0), min(d[1], 0) + s * (d[0] != 0),
+                       0 if d[1] == 0 else 1) for s in (-1, 1)))
+               for d in DIRS)
+
+
 def _search(g: _Grid, starts: dict, goal: Node, sig: str, relaxed: bool):
-    """Cheapest path from any start (node -> initial direction or None) to ``goal``."""
+    """Cheapest path from any start (node -> initial direction or None) to ``goal``.
+
+    The step costs of :func:`_step_cost`, written out in the loop (the same sums in
+    the same order: the same paths), as this loop is most of a layout's time."""
+    gx, gy = goal
+    heap, best, parent, free = [], {}, {}, set()
+    for n, d in starts.items():
+        for k in range(4) if d is None else [d]:
+            best[(n, k)] = 0.0
+            heapq.heappush(heap, (abs(n[0] - gx) + abs(n[1] - gy), 0.0, n, k))
+            if d is None:                 # a branch may leave the tree any way
+                free.add((n, k))
+    edge, node, blocked, ends = g.edge, g.node, g.blocked, g.ends
+    (lo_x, lo_y), (hi_x, hi_y) = g.lo, g.hi
+    pop, push, inf = heapq.heappop, heapq.heappush, math.inf
+    while heap:
+        _, cost, n, d = pop(heap)
+        if n == goal:
+            return _unwind(parent, (n, d))
+        if cost > best.get((n, d), inf):
+            continue
+        foreign = node.get(n, sig) != sig
+        x, y = n
+        for k, ((dx, dy), (ex, ey, axis), ((ax, ay, aa), (bx, by, ba))) in enumerate(_STEPS):
+            if (k + 2) % 4 == d or (foreign and k != d):
+                continue
+            nx, ny = x + dx, y + dy
+            if not (lo_x <= nx <= hi_x and lo_y <= ny <= hi_y):
+                continue
+            nb = (nx, ny)
+            step = 1.0
+            if nb in blocked and nb != goal:
+                if not relaxed:
+                    continue
+                step += RELAXED
+            if (x + ex, y + ey, axis) in edge:      # own edges are start points
+                if not relaxed:
+                    continue
+                step += RELAXED
+            holder = node.get(nb)
+            if holder is not None and nb != goal:
+                if holder == sig or nb in ends or not g.straight_across(nb, k % 2, sig):
+                    if not relaxed:
+                        continue
+                    step += RELAXED
+                step += CROSS
+            if (edge.get((x + ax, y + ay, aa), sig) != sig
+                    or edge.get((x + bx, y + by, ba), sig) != sig):
+                step += BESIDE
+            c = cost + step + (BEND if k != d and (n, d) not in free else 0.0)
+            state = (nb, k)
+            if c < best.get(state, inf):
+                best[state] = c
+                parent[state] = (n, d)
+                push(heap, (c + (abs(nx - gx) + abs(ny - gy)), c, nb, k))
+    return None
+
+
+def _search_reference(g: _Grid, starts: dict, goal: Node, sig: str, relaxed: bool):
+    """:func:`_search` step by step through :func:`_step_cost` (the tests check that
+    both find the same paths)."""
     def h(n: Node) -> float:
         return abs(n[0] - goal[0]) + abs(n[1] - goal[1])
     heap, best, parent, free = [], {}, {}, set()
@@ -112,7 +181,7 @@ def _search(g: _Grid, starts: dict, goal: Node, sig: str, relaxed: bool):
         for k in range(4) if d is None else [d]:
             best[(n, k)] = 0.0
             heapq.heappush(heap, (h(n), 0.0, n, k))
-            if d is None:                 # a branch may leave the tree any way
+            if d is None:
                 free.add((n, k))
     while heap:
         _, cost, n, d = heapq.heappop(heap)
