@@ -204,8 +204,9 @@ def xcos_files(problems: Path, pages: Any = None) -> dict[str, list[XcosFile]]:
                     pass
         try:
             d, note = xcos.runnable(s.diagram, models)
-            data = xcos.zcos_bytes(d, s.t_end, s.h, xcos.scope_ranges(d, s.t_end, s.h))
-            variables = tuple(v for v, _, _ in xcos.taps(d, s.t_end, s.h))
+            data, taps = xcos.zcos_and_taps(d, s.t_end, s.h,
+                                            xcos.scope_ranges(d, s.t_end, s.h))
+            variables = tuple(v for v, _, _ in taps)
         except xcos.XcosError as exc:
             raise ExtensionError(f"ch6_book: {s.notebook}: {exc}") from exc
         out.setdefault(s.notebook, []).append(
