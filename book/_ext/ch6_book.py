@@ -31,6 +31,9 @@ It does ten things:
    ``ch6_scopes.sce``, the script that labels their Scope windows, and each problem
    page's Block diagram section offers its models and that script for download, below
    the heading, with how to run them and read their results (``xcos_paragraph``).
+   The export runs in a forked worker process, started when the builder is ready and
+   collected at the first page written, so that it takes the second core while Sphinx
+   reads the pages; its error still stops the build, naming the page.
 9. **MATLAB listings.** Every fenced ``matlab`` block of a problem page is shipped as an
    M-file: the committed file of ``book/matlab/`` (the one ``tests/test_octave.py`` runs
    in GNU Octave) is copied into ``_downloads/matlab/`` of the HTML output, and the
@@ -215,19 +218,90 @@ def xcos_files(problems: Path, pages: Any = None) -> dict[str, list[XcosFile]]:
 
 
 def _write_xcos(app: Sphinx) -> None:
-    """Every stored diagram as a .zcos under _downloads/xcos (page -> files), and the
-    script that labels their Scope windows (``ch6_scopes.sce``)."""
+    """Start the Xcos export (:func:`xcos_files`) of every stored diagram in a forked
+    worker process, so that it runs on another core while Sphinx reads the pages
+    (one core); :func:`_collect_xcos` waits for it where its files are first needed (the
+    first page written, or the end of the build)."""
     app.ch6_xcos = {}
+    app.ch6_xcos_job = None
     if app.builder.format != "html":
         return
+    import multiprocessing
+    problems = Path(app.srcdir) / "book" / "problems"
+    if "fork" not in multiprocessing.get_all_start_methods():    # pragma: no cover
+        app.ch6_xcos_job = _XcosJob(None, None, problems)
+        return
+    ctx = multiprocessing.get_context("fork")
+    here, there = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_xcos_worker, args=(problems, there), daemon=True,
+                       name="ch6 xcos export")
+    proc.start()
+    there.close()
+    app.ch6_xcos_job = _XcosJob(proc, here, problems)
+
+
+@dataclass
+class _XcosJob:
+    proc: Any              # the worker process (None: export here, when collected)
+    conn: Any              # the end of the pipe the worker's result comes through
+    problems: Path
+
+
+def _xcos_worker(problems: Path, conn: Any) -> None:
+    """In the worker: ``("ok", files)`` or ``("error", message)`` through ``conn``."""
+    try:
+        result: tuple = ("ok", xcos_files(problems))
+    except ExtensionError as exc:
+        result = ("error", str(exc))
+    except BaseException as exc:           # anything else: said as loudly, with its trace
+        import traceback
+        result = ("error", f"ch6_book: the Xcos export failed: {exc!r}\n"
+                           f"{traceback.format_exc()}")
+    conn.send(result)
+    conn.close()
+
+
+def _collect_xcos(app: Sphinx) -> None:
+    """The worker's files (its error raised here, as an ExtensionError naming the
+    page) written under _downloads/xcos, with ``ch6_scopes.sce``; once per build."""
+    job = getattr(app, "ch6_xcos_job", None)
+    if job is None:
+        return
+    app.ch6_xcos_job = None
+    if job.proc is None:                                          # pragma: no cover
+        files = xcos_files(job.problems)
+    else:
+        try:
+            kind, value = job.conn.recv()
+        except EOFError:
+            job.proc.join()
+            raise ExtensionError(f"ch6_book: the Xcos export worker died without a "
+                                 f"result (exit code {job.proc.exitcode})") from None
+        finally:
+            job.conn.close()
+        job.proc.join()
+        if kind == "error":
+            raise ExtensionError(value)
+        files = value
+    app.ch6_xcos = files
     out = Path(app.outdir) / XCOS_DIR
     out.mkdir(parents=True, exist_ok=True)
-    app.ch6_xcos = xcos_files(Path(app.srcdir) / "book" / "problems")
-    for files in app.ch6_xcos.values():
-        for f in files:
+    for page in files.values():
+        for f in page:
             (out / f"{f.name}.zcos").write_bytes(f.data)
     from ch6.diagram import xcos
     (out / xcos.SCOPES_SCRIPT_NAME).write_text(xcos.SCOPES_SCRIPT, encoding="utf-8")
+
+
+def _collect_xcos_at_end(app: Sphinx, exception: Exception | None) -> None:
+    if exception is None:
+        _collect_xcos(app)
+    else:                                   # the build failed anyway: stop the worker
+        job = getattr(app, "ch6_xcos_job", None)
+        if job is not None and job.proc is not None:
+            job.proc.terminate()
+            job.proc.join()
+            app.ch6_xcos_job = None
 
 
 #: The Scilab release the shipped models are tested with (tests/diagram/test_xcos.py).
@@ -308,6 +382,7 @@ def _html_escape(s: str) -> str:
 
 def _link_xcos(app: Sphinx, pagename: str, templatename: str, context: dict,
                doctree: Any) -> None:
+    _collect_xcos(app)
     _insert_paragraph(app, "ch6_xcos", pagename, context, _BLOCK_DIAGRAM,
                       lambda files, href: xcos_paragraph(
                           files, lambda n: href(f"{XCOS_DIR}/{n}")))
@@ -458,6 +533,7 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("html-page-context", _link_diagrams)
     app.connect("builder-inited", _write_xcos)
     app.connect("html-page-context", _link_xcos)
+    app.connect("build-finished", _collect_xcos_at_end)
     app.connect("builder-inited", _write_matlab)
     # after _link_xcos, so the M-files follow the Xcos paragraph
     app.connect("html-page-context", _link_matlab, priority=600)

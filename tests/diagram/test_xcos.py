@@ -754,6 +754,56 @@ def test_the_book_links_each_pages_models(tmp_path):
                         None)
     assert other["body"] == body
 
+def _fake_app(tmp_path):
+    class Builder:
+        format = "html"
+
+    class App:
+        builder = Builder()
+        srcdir = str(tmp_path / "src")
+        outdir = str(tmp_path / "out")
+    return App()
+
+
+def test_the_book_exports_in_a_worker_and_collects_its_files_or_its_error(
+        tmp_path, monkeypatch):
+    """ch6_book starts the export at builder-inited in a forked process and collects
+    it at the first page written (or at the end of the build): the files the worker
+    made are written; an export error fails the build with the page's name; a worker
+    that dies without a result fails it too."""
+    import os
+
+    import ch6_book
+    from sphinx.errors import ExtensionError
+
+    made = {"p6_99_x": [ch6_book.XcosFile("p6_99", "T", data=b"zcos bytes")]}
+    monkeypatch.setattr(ch6_book, "xcos_files", lambda problems: (os.getpid(), made)[1])
+    app = _fake_app(tmp_path)
+    ch6_book._write_xcos(app)
+    assert app.ch6_xcos == {} and app.ch6_xcos_job.proc.pid != os.getpid()
+    ctx = {"body": "<p>no heading</p>", "pathto": lambda p, flag: p}
+    ch6_book._link_xcos(app, "book/problems/p6_99_x", "", ctx, None)
+    assert app.ch6_xcos == made and app.ch6_xcos_job is None
+    out = tmp_path / "out" / ch6_book.XCOS_DIR
+    assert (out / "p6_99.zcos").read_bytes() == b"zcos bytes"
+    assert (out / "ch6_scopes.sce").is_file()
+    ch6_book._collect_xcos_at_end(app, None)                  # once: nothing more to do
+
+    def broken(problems):
+        raise ExtensionError("ch6_book: p6_98_y: 'Mechanics' does not run on its own")
+    monkeypatch.setattr(ch6_book, "xcos_files", broken)
+    app = _fake_app(tmp_path)
+    ch6_book._write_xcos(app)
+    with pytest.raises(ExtensionError, match="p6_98_y: 'Mechanics' does not run"):
+        ch6_book._collect_xcos_at_end(app, None)
+
+    monkeypatch.setattr(ch6_book, "xcos_files", lambda problems: os._exit(3))
+    app = _fake_app(tmp_path)
+    ch6_book._write_xcos(app)
+    with pytest.raises(ExtensionError, match="died without a result .exit code 3"):
+        ch6_book._link_xcos(app, "book/problems/p6_99_x", "", ctx, None)
+
+
 if __name__ == "__main__":
     if sys.argv[1:] != ["--refresh"]:
         sys.exit("usage: python tests/diagram/test_xcos.py --refresh  (rewrites "
