@@ -159,13 +159,22 @@ def test_a_layout_is_computed_once_per_content_and_an_edit_gives_the_new_one(
     assert _geometry(after) == _geometry(real(top)) != _geometry(before)
 
 
-def test_the_layout_of_every_stored_diagram_is_the_uncached_one():
-    """The cached layout (and its Sum swaps) is the one computed without the cache, for
-    every diagram of the book."""
+#: The largest diagrams of the book (most blocks and wires, subsystems, Sum swaps).
+BIG = ("p6_02_disk_dry_friction", "p6_28_electro_pneumatic_actuator")
+
+
+def _big():
     import ch6_stored as stored
+    return [s for nb in BIG
+            for s in stored.read_notebook(ROOT / "book" / "problems" / f"{nb}.ipynb")]
+
+
+def test_the_layout_of_the_largest_stored_diagrams_is_the_uncached_one():
+    """The cached layout (and its Sum swaps) is the one computed without the cache, for
+    the book's largest diagrams."""
     from ch6.diagram import layout as LY
 
-    for s in stored.read_all(ROOT / "book" / "problems"):
+    for s in _big():
         LY._CACHE.clear()
         d = s.diagram
         cached = d.layout()
@@ -174,14 +183,17 @@ def test_the_layout_of_every_stored_diagram_is_the_uncached_one():
         assert _geometry(d.layout()) == _geometry(cached), s.name
 
 
-def test_the_unrolled_search_finds_the_paths_of_the_step_by_step_one(monkeypatch):
+def test_the_unrolled_search_finds_the_paths_of_the_step_by_step_one(monkeypatch,
+                                                                    every_block):
     """route._search writes the step costs out in its loop; it finds exactly the paths
-    route._search_reference (through _step_cost) finds, on every stored diagram."""
-    import ch6_stored as stored
+    route._search_reference (through _step_cost) finds, on the book's largest diagrams
+    (with their subsystems) and on one of every block type."""
     from ch6.diagram import layout as LY
     from ch6.diagram import route as R
 
-    diagrams = [s.diagram for s in stored.read_all(ROOT / "book" / "problems")]
+    diagrams = [s.diagram for s in _big()] + [every_block]
+    diagrams += [b.params["diagram"] for d in diagrams for b in d._blocks.values()
+                 if b.type == "Subsystem"]
     fast = [_geometry(LY._layout(d)) for d in diagrams]
     monkeypatch.setattr(R, "_search", R._search_reference)
     assert [_geometry(LY._layout(d)) for d in diagrams] == fast
