@@ -247,6 +247,7 @@ class FixedStepSolver(OdeSolver):
         self.nfev = 1
         self.y_old = None
         self.f_old = None
+        self._factors: dict = {}   # a step's constant factors per h (ODE4._step_impl)
         self._block = 0          # steps per step() call: decided at the first call
         self._block_data: tuple | None = None   # (ts, ys, fs) of the last block step
 

@@ -106,6 +106,10 @@ class ODE3(ExplicitRungeKutta):
     C = np.array([0.0, 0.5, 0.75])
 
 
+#: 2.0 as a 0-d array (see ODE4._step_impl).
+_TWO = np.array(2.0)
+
+
 class ODE4(ExplicitRungeKutta):
     """Classical fourth-order Runge-Kutta with a fixed step (Simulink ``ode4``).
 
@@ -134,20 +138,27 @@ class ODE4(ExplicitRungeKutta):
 
     def _step_impl(self):
         # Written out (not the generic tableau loop): this is the hot path of every
-        # notebook, and each numpy call on a tiny array costs about a microsecond.
+        # notebook, and each numpy call on a tiny array costs about a microsecond. An
+        # array times a Python float converts the float first (a third of the call);
+        # times a 0-d array it does not, and the product is the same IEEE one. So the
+        # step's factors are 0-d arrays, made once per distinct h (on the exact grid
+        # t_new - t takes only a few values, an ulp apart) and kept in _factors.
         t = self.t
         k = self._k + 1
         t_new = self.t_bound if k >= self.n_steps else self._grid(k)
         h = t_new - t
-        hh = 0.5 * h
+        try:
+            a_h, a_hh, a_h6 = self._factors[h]
+        except KeyError:
+            a_h, a_hh, a_h6 = self._new_factors(h)
         y = self.y
         f = self._single
         k1 = self.f
-        tm = t + hh
-        k2 = f(tm, y + hh * k1)
-        k3 = f(tm, y + hh * k2)
-        k4 = f(LeftLimit(t_new), y + h * k3)
-        y_new = y + (h / 6.0) * (k1 + k4 + 2.0 * (k2 + k3))
+        tm = t + 0.5 * h
+        k2 = f(tm, y + a_hh * k1)
+        k3 = f(tm, y + a_hh * k2)
+        k4 = f(LeftLimit(t_new), y + a_h * k3)
+        y_new = y + a_h6 * (k1 + k4 + _TWO * (k2 + k3))
         try:
             bounded = y_new.dot(y_new) <= _BOUND_SQ  # False for NaN/inf; cannot overflow
         except (RuntimeWarning, FloatingPointError):  # unless a step grows it by > 1e54
@@ -163,6 +174,14 @@ class ODE4(ExplicitRungeKutta):
         self.nfev += 4
         self._k = k
         return True, None
+
+    def _new_factors(self, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """h, h/2 and h/6 as 0-d arrays, kept for the next step of the same h."""
+        factors = self._factors
+        if len(factors) > 64:         # not a fixed-step grid after all: do not pile up
+            factors.clear()
+        factors[h] = (np.array(h), np.array(0.5 * h), np.array(h / 6.0))
+        return factors[h]
 
 
 class ODE5(ExplicitRungeKutta):
