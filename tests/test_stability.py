@@ -61,3 +61,29 @@ def test_bad_eigenvalues_are_clear_errors(eigs, error, match):
 def test_implicit_solvers_have_no_polynomial_R():
     with pytest.raises(TypeError, match="explicit fixed-step solvers"):
         stability_function(ODE1BE, -1.0)
+
+
+def _reference_limit(method, lam, tol=1e-12):
+    """The search written out step by step, with R from stability_function per step."""
+    lam = np.asarray(lam, dtype=complex)
+
+    def stable(h):
+        return bool(np.all(np.abs(stability_function(method, h * lam)) <= 1 + tol))
+
+    grid = 1e-3 / np.max(np.abs(lam)) * 1.05 ** np.arange(400)
+    i = next(i for i, h in enumerate(grid) if not stable(h))
+    lo, hi = float(grid[i - 1]), float(grid[i])
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return lo
+
+
+@pytest.mark.parametrize("method", EXPLICIT, ids=lambda m: m.__name__)
+def test_limit_is_the_step_by_step_search_bit_for_bit(method):
+    # modes of different speeds and damping: the limit is set by one of them, which the
+    # vectorised grid search must find as the search one step at a time does
+    lam = [-7.79 + 98.76j, -7.79 - 98.76j, -4.13 + 19.1j, -4.13 - 19.1j, -250.0, -0.5]
+    assert largest_stable_step(method, lam) == _reference_limit(method, lam)
+    if method not in (ODE1, ODE2):          # these two are unstable on the imaginary axis
+        assert largest_stable_step(method, [1j, -1j]) == _reference_limit(method, [1j, -1j])

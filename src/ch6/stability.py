@@ -36,14 +36,18 @@ def _tableau(method: Any) -> tuple[np.ndarray, np.ndarray]:
 
 def stability_function(method: Any, z: Any) -> np.ndarray:
     """:math:`R(z)` of an explicit solver (``ODE1`` ... ``ODE5``), for an array of ``z``."""
+    return np.polyval(_coefficients(method), np.asarray(z, dtype=complex))
+
+
+def _coefficients(method: Any) -> list[float]:
+    """R's polynomial coefficients, highest power first (for ``np.polyval``)."""
     A, b = _tableau(method)
-    z = np.asarray(z, dtype=complex)
     n = b.size
     # R(z) = 1 + z b^T (I - zA)^{-1} 1; A is strictly lower triangular, so the inverse is
     # the finite Neumann series sum_k (zA)^k, and R is a polynomial in z
     coeffs = [1.0] + [float(b @ np.linalg.matrix_power(A, k) @ np.ones(n))
                       for k in range(n)]                 # R = sum_k coeffs[k] z^k
-    return np.polyval(coeffs[::-1], z)
+    return coeffs[::-1]
 
 
 def largest_stable_step(method: Any, eigenvalues: Any, *, h_max: float = 1e6,
@@ -67,13 +71,16 @@ def largest_stable_step(method: Any, eigenvalues: Any, *, h_max: float = 1e6,
         raise ValueError(f"eigenvalue(s) {lam[lam.real > 0][:3]} have a positive real part: "
                          "the model grows by itself, and no step size is stable for it")
 
+    coeffs = _coefficients(method)      # once: R is evaluated at a few hundred steps
+
     def stable(h: float) -> bool:
-        return bool(np.all(np.abs(stability_function(method, h * lam)) <= 1 + tol))
+        return bool(np.all(np.abs(np.polyval(coeffs, h * lam)) <= 1 + tol))
 
     scale = 1.0 / float(np.max(np.abs(lam)))
     grid = scale * 1e-3 * 1.05 ** np.arange(400)        # up to ~3e5 / |lambda|_max
     grid = grid[grid <= h_max]
-    ok = [stable(h) for h in grid]
+    # the whole grid in one evaluation (row i is grid[i] * lam, as stable(grid[i]) has it)
+    ok = list(np.all(np.abs(np.polyval(coeffs, grid[:, None] * lam)) <= 1 + tol, axis=1))
     if not ok[0]:
         raise ValueError("not even a step of 1e-3/|lambda| is stable: is a mode on the "
                          "imaginary axis for ODE1 or ODE2, which are unstable there?")
