@@ -42,6 +42,7 @@ import os
 import queue
 import re
 import shutil
+import socket
 import sys
 import threading
 import time
@@ -117,19 +118,30 @@ PAGE_PROBE = r"""
 """  # noqa: E501 (the regular expression `tex` above cannot be wrapped)
 
 
-# Switches the theme (the pydata theme reads data-theme / data-mode on <html>).
-SET_THEME = r"""
-async (mode) => {
-  document.documentElement.dataset.theme = mode;
-  document.documentElement.dataset.mode = mode;
+# Switches the theme (the pydata theme reads data-theme / data-mode on <html>) and ends the
+# colour transitions the switch started (so what is measured or shot is the theme's own
+# colours, not a colour half way between the two themes).
+SWITCH_THEME = r"""
+  const switchTheme = (mode) => {
+    document.documentElement.dataset.theme = mode;
+    document.documentElement.dataset.mode = mode;
+    getComputedStyle(document.documentElement).color;           // style the new theme now
+    for (const a of document.getAnimations()) {
+      if (a instanceof CSSTransition) a.finish();
+    }
+    return document.documentElement.dataset.theme;
+  };
+"""
+SET_THEME = "async (mode) => {" + SWITCH_THEME + r"""
+  const theme = switchTheme(mode);
   await new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)));
-  return document.documentElement.dataset.theme;
+  return theme;
 }
 """
 
-# WCAG 2 contrast of every visible text of the content against its background.
-CONTRAST_PROBE = r"""
-() => {
+# WCAG 2 contrast of every visible text of the content against its background, in each of
+# the given theme modes in turn (the page left in the last one).
+CONTRAST_PROBE = "(modes) => {" + SWITCH_THEME + r"""
   const parse = (c) => {
     const m = c.match(/rgba?\(([^)]+)\)/);
     if (!m) return null;
@@ -144,20 +156,10 @@ CONTRAST_PROBE = r"""
     const f = (x) => { x /= 255; return x <= 0.03928 ? x / 12.92 : ((x + 0.055) / 1.055) ** 2.4; };
     return 0.2126 * f(c[0]) + 0.7152 * f(c[1]) + 0.0722 * f(c[2]);
   };
-  const background = (el) => {
-    const layers = [];
-    for (let e = el; e; e = e.parentElement) {
-      const s = getComputedStyle(e);
-      const bg = parse(s.backgroundColor);
-      if (bg && bg[3] > 0) layers.push(bg);
-      if (bg && bg[3] >= 1) break;
-    }
-    let c = [255, 255, 255, 1];              // the canvas
-    for (const layer of layers.reverse()) c = over(layer, c);
-    return c;
-  };
+  const CANVAS = [255, 255, 255, 1];
   const root = document.querySelector('main') || document.body;
-  const seen = new Map();
+  // The elements whose text is checked: the parents of the content's texts, and the typeset
+  // math; found once (the theme changes styles, not the document).
   const candidates = new Set();
   const walker = document.createTreeWalker(root, NodeFilter.SHOW_TEXT);
   while (walker.nextNode()) {
@@ -165,33 +167,55 @@ CONTRAST_PROBE = r"""
     if (n.textContent.trim() && n.parentElement) candidates.add(n.parentElement);
   }
   root.querySelectorAll('mjx-container').forEach(e => candidates.add(e));
-  let checked = 0;
-  for (const el of candidates) {
-    if (el.closest('svg, script, style, noscript, [hidden], .visually-hidden, .sr-only')) continue;
-    if (el.tagName !== 'MJX-CONTAINER' && el.closest('mjx-container')) continue;
-    const s = getComputedStyle(el);
-    const r = el.getBoundingClientRect();
-    if (s.visibility !== 'visible' || s.display === 'none' || r.width === 0 || r.height === 0
-        || parseFloat(s.opacity) === 0) continue;
-    const fg0 = parse(s.color);
-    if (!fg0) continue;
-    const bg = background(el);
-    const fg = over(fg0, bg);
-    const l1 = lum(fg), l2 = lum(bg);
-    const ratio = (Math.max(l1, l2) + 0.05) / (Math.min(l1, l2) + 0.05);
-    const size = parseFloat(s.fontSize), bold = parseInt(s.fontWeight) >= 700;
-    const need = (size >= 24 || (bold && size >= 18.66)) ? 3 : 4.5;
-    checked++;
-    if (ratio + 1e-9 < need) {
-      const cls = (el.className && typeof el.className === 'string')
-        ? '.' + el.className.trim().split(/\s+/).slice(0, 2).join('.') : '';
-      const rgb = bg.slice(0, 3).map(Math.round).join(', ');
-      const key = `${el.tagName.toLowerCase()}${cls} ${s.color} on rgb(${rgb})`;
-      if (!seen.has(key)) seen.set(key, `${key}: ${ratio.toFixed(2)}:1 < ${need}:1, e.g. ` +
-        JSON.stringify((el.textContent || '').trim().slice(0, 40)));
+  const elements = [...candidates].filter(el =>
+    !el.closest('svg, script, style, noscript, [hidden], .visually-hidden, .sr-only')
+    && (el.tagName === 'MJX-CONTAINER' || !el.closest('mjx-container')));
+  const result = {};
+  for (const mode of modes) {
+    switchTheme(mode);
+    // The background an element's text is drawn on: its own background colour composited
+    // on its parent's (the canvas under the root), each element's computed once.
+    const backgrounds = new Map();
+    const background = (el, s) => {
+      if (!el) return CANVAS;
+      let c = backgrounds.get(el);
+      if (c) return c;
+      const bg = parse((s || getComputedStyle(el)).backgroundColor);
+      if (bg && bg[3] >= 1) c = over(bg, CANVAS);
+      else if (bg && bg[3] > 0) c = over(bg, background(el.parentElement));
+      else c = background(el.parentElement);
+      backgrounds.set(el, c);
+      return c;
+    };
+    const seen = new Map();
+    let checked = 0;
+    for (const el of elements) {
+      const s = getComputedStyle(el);
+      if (s.visibility !== 'visible' || s.display === 'none'
+          || parseFloat(s.opacity) === 0) continue;
+      const r = el.getBoundingClientRect();
+      if (r.width === 0 || r.height === 0) continue;
+      const fg0 = parse(s.color);
+      if (!fg0) continue;
+      const bg = background(el, s);
+      const fg = over(fg0, bg);
+      const l1 = lum(fg), l2 = lum(bg);
+      const ratio = (Math.max(l1, l2) + 0.05) / (Math.min(l1, l2) + 0.05);
+      const size = parseFloat(s.fontSize), bold = parseInt(s.fontWeight) >= 700;
+      const need = (size >= 24 || (bold && size >= 18.66)) ? 3 : 4.5;
+      checked++;
+      if (ratio + 1e-9 < need) {
+        const cls = (el.className && typeof el.className === 'string')
+          ? '.' + el.className.trim().split(/\s+/).slice(0, 2).join('.') : '';
+        const rgb = bg.slice(0, 3).map(Math.round).join(', ');
+        const key = `${el.tagName.toLowerCase()}${cls} ${s.color} on rgb(${rgb})`;
+        if (!seen.has(key)) seen.set(key, `${key}: ${ratio.toFixed(2)}:1 < ${need}:1, e.g. ` +
+          JSON.stringify((el.textContent || '').trim().slice(0, 40)));
+      }
     }
+    result[mode] = {checked, low: [...seen.values()]};
   }
-  return {checked, low: [...seen.values()]};
+  return result;
 }
 """
 
@@ -247,8 +271,17 @@ def skip(reason: str, required: bool) -> int:
 
 
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
+    """Serves the book's files, which the browser may keep for the check's duration (the
+    theme's scripts and MathJax are fetched and compiled once, not once per page); errors
+    are not kept, each is answered and reported again."""
+
     def log_message(self, format: str, *args: object) -> None:  # noqa: A002
         pass
+
+    def send_response(self, code: int, message: str | None = None) -> None:
+        super().send_response(code, message)
+        if code == 200:
+            self.send_header("Cache-Control", "max-age=3600")
 
 
 def serve(directory: Path) -> tuple[http.server.ThreadingHTTPServer, str]:
@@ -278,17 +311,20 @@ JOBS = 2
 
 
 def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"],
-          jobs: int | None = None) -> int:
+          jobs: int | None = None, timings: bool = False) -> int:
     pages = pages_of(html)
     if not pages:
         print(f"check_site: no HTML pages in {html}; build the book first (make book)",
               file=sys.stderr)
         return 1
     server, base = serve(html)
+    refuse = socket.socket()  # bound, never listening: the proxy that refuses every request
+    refuse.bind(("127.0.0.1", 0))
     problems: dict[str, dict[str, list[str]]] = defaultdict(lambda: defaultdict(list))
     ids: dict[str, set[str]] = defaultdict(set)
     links: dict[str, list[str]] = {}
     counts = defaultdict(int)
+    spent: dict[tuple[str, str, str], float] = defaultdict(float)  # (wall|busy, phase, page)
     shots.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     todo: queue.Queue[str] = queue.Queue()
@@ -299,10 +335,11 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
         # one Playwright and one browser per thread (Playwright's objects are not
         # thread-safe); each takes the next page from the queue until none is left
         with ThreadPoolExecutor(jobs) as pool:
-            done = [pool.submit(_check_pages, todo, html, base, shots, chromium, width)
+            done = [pool.submit(_check_pages, todo, html, base, refuse.getsockname()[1],
+                                shots, chromium, width, timings)
                     for _ in range(jobs)]
             for future in done:
-                p, i, li, c = future.result()
+                p, i, li, c, t = future.result()
                 for name, kinds in p.items():
                     for kind, items in kinds.items():
                         problems[name][kind] += items
@@ -311,9 +348,12 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
                 links.update(li)
                 for k, v in c.items():
                     counts[k] += v
+                for k, v in t.items():
+                    spent[k] += v
     finally:
         server.shutdown()
         server.server_close()
+        refuse.close()
     # the order of a sequential run: pages, then the totals in the order first seen
     counts = defaultdict(int, {k: counts[k] for k in _COUNT_ORDER if k in counts}
                          | {k: v for k, v in counts.items() if k not in _COUNT_ORDER})
@@ -336,6 +376,8 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
     counts["internal links"] = n_links
 
     seconds = time.perf_counter() - start
+    if timings:
+        print_timings(spent, jobs)
     failed = {n: {k: v for k, v in d.items() if v} for n, d in problems.items()}
     failed = {n: d for n, d in failed.items() if d}
     for name, d in sorted(failed.items()):
@@ -361,36 +403,63 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
     return 0
 
 
+def print_timings(spent: dict[tuple[str, str, str], float], jobs: int) -> None:
+    """Where the time went: each phase's seconds (wall, and the renderer's main thread
+    busy) summed over the pages and the ``jobs`` browsers side by side; the slowest pages."""
+    phases: dict[tuple[str, str], float] = defaultdict(float)
+    pages: dict[tuple[str, str], float] = defaultdict(float)
+    for (kind, phase, name), t in spent.items():
+        phases[kind, phase] += t
+        pages[kind, name] += t
+    print(f"\ncheck_site: seconds per phase, summed over the pages ({jobs} browser(s)):"
+          "\n     wall     busy  phase")
+    for kind, phase in phases:
+        if kind == "wall":
+            print(f"  {phases['wall', phase]:7.1f}  {phases['busy', phase]:7.1f}  {phase}")
+    print("check_site: the slowest pages:")
+    slowest = sorted((n for k, n in pages if k == "wall"), key=lambda n: -pages["wall", n])
+    for name in slowest[:8]:
+        print(f"  {pages['wall', name]:7.1f}  {pages['busy', name]:7.1f}  {name or '(start)'}")
+
+
 _COUNT_ORDER = ("pages", "math", "images", "code boxes", "texts in light mode",
                 "texts in dark mode")
 
 
-def _check_pages(todo: queue.Queue, html: Path, base: str, shots: Path, chromium: str,
-                 width: int) -> tuple[dict, dict, dict, dict]:
+def _check_pages(todo: queue.Queue, html: Path, base: str, refuse: int, shots: Path,
+                 chromium: str, width: int, timings: bool = False
+                 ) -> tuple[dict, dict, dict, dict, dict]:
     """Check pages from ``todo`` in one browser until the queue is empty: (problems per
-    page and kind, ids per page, links per page, counts)."""
+    page and kind, ids per page, links per page, counts, seconds per phase and page)."""
     from playwright.sync_api import sync_playwright
 
     problems: dict[str, dict[str, list[str]]] = defaultdict(lambda: defaultdict(list))
     ids: dict[str, set[str]] = defaultdict(set)
     links: dict[str, list[str]] = {}
     counts: dict[str, int] = defaultdict(int)
+    spent: dict[tuple[str, str, str], float] = defaultdict(float)
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=chromium,
-                                     args=["--no-sandbox", "--disable-gpu"])
+        # Every request goes to the book's server or to a proxy that refuses it (a port
+        # bound and never listened on): nothing leaves the machine, and each request
+        # leaving the book is reported. (Not Playwright's routing, which disables the
+        # browser's cache: every page would fetch and compile the theme and MathJax again.)
+        port = urlsplit(base).port
+        browser = pw.chromium.launch(executable_path=chromium, args=[
+            "--no-sandbox", "--disable-gpu", f"--proxy-server=http://127.0.0.1:{refuse}",
+            f"--proxy-bypass-list=<-loopback>;127.0.0.1:{port}"])
         context = browser.new_context(viewport=dict(VIEWPORT, width=width),
                                       service_workers="block")
         current = {"page": ""}
 
-        def route(r):  # every request: the book's own files only
-            if r.request.url.startswith(base) or r.request.url.startswith("data:"):
-                r.continue_()
-            else:
-                problems[current["page"]]["request leaving the book"].append(r.request.url)
-                r.abort()
+        def request(r):  # every request: the book's own files only
+            if not r.url.startswith((base, "data:", "blob:")):
+                problems[current["page"]]["request leaving the book"].append(r.url)
 
-        context.route("**/*", route)
+        context.on("request", request)
         page = context.new_page()
+        # a page of the book loads in a second or two; under a heavy load of other work
+        # the slowest (the claims index) can take many times that
+        page.set_default_navigation_timeout(120_000)
         page.on("console", lambda m: m.type == "error" and problems[current["page"]][
             "console error"].append(f"{m.text} ({m.location.get('url', '')})"))
         page.on("pageerror", lambda e: problems[current["page"]]["uncaught exception"]
@@ -399,12 +468,34 @@ def _check_pages(todo: queue.Queue, html: Path, base: str, shots: Path, chromium
             current["page"]]["request failed"].append(f"{r.url}: {r.failure}"))
         page.on("response", lambda r: r.status >= 400 and problems[current["page"]][
             "HTTP error"].append(f"{r.status} {r.url}"))
+        # with timings: the wall time of each phase, and the time the page's renderer was
+        # busy in it (its main thread: scripts, style, layout), which other processes
+        # competing for the cores do not inflate as much
+        cdp = context.new_cdp_session(page) if timings else None
+        if cdp:
+            cdp.send("Performance.enable")
+
+        def busy() -> float:
+            if not cdp:
+                return 0.0
+            return next(m["value"] for m in cdp.send("Performance.getMetrics")["metrics"]
+                        if m["name"] == "TaskDuration")
+
+        clock = [time.perf_counter(), busy()]
+
+        def lap(phase: str) -> None:  # the time since the last lap goes to this phase
+            now, task = time.perf_counter(), busy()
+            spent["wall", phase, current["page"]] += now - clock[0]
+            spent["busy", phase, current["page"]] += task - clock[1]
+            clock[:] = now, task
+
         while True:
             try:
                 name = todo.get_nowait()
             except queue.Empty:
                 break
             current["page"] = name
+            lap("between pages")
             head = (html / name).read_text(encoding="utf-8")[:2000].lower()
             if 'http-equiv="refresh"' in head:
                 # a redirect (index.html): check that it lands on a page of the book
@@ -413,10 +504,13 @@ def _check_pages(todo: queue.Queue, html: Path, base: str, shots: Path, chromium
                 page.wait_for_load_state("load")
             else:
                 page.goto(base + name, wait_until="load")
+            lap("load")
             settled = page.evaluate(SETTLE)
+            lap("open folds, wait for MathJax")
             if settled != "ok":
                 problems[name]["page did not settle"].append(settled)
             info = page.evaluate(PAGE_PROBE)
+            lap("page probe")
             landed = page.url[len(base):] if page.url.startswith(base) else page.url
             ids[urldefrag(landed)[0]] = set(info["ids"])
             ids[name] = ids.get(name, set()) | set(info["ids"])
@@ -436,17 +530,20 @@ def _check_pages(todo: queue.Queue, html: Path, base: str, shots: Path, chromium
             p["code cut off"] += [f"{c['chars']} chars, box {c['width']} px < "
                                   f"{c['content']} px: {c['line']}" for c in info["cut"]]
             p["table cut off"] += info["wideTables"]
+            lap("page probe")
             p["display equation wider than its column"] += equations_too_wide(page)
+            lap("equations (1280-px window)")
+            # both modes in one go, the page left in the last (dark)
+            contrast = page.evaluate(CONTRAST_PROBE, list(MODES))
             for mode in MODES:
-                page.evaluate(SET_THEME, mode)
-                contrast = page.evaluate(CONTRAST_PROBE)
-                counts[f"texts in {mode} mode"] += contrast["checked"]
-                p[f"low contrast ({mode} mode)"] += contrast["low"]
-                if mode == "dark" and name in DARK_SCREENSHOTS:
-                    page.screenshot(path=str(shots / (name.replace("/", "_")
-                                    .removesuffix(".html") + "_dark.png")))
-            page.evaluate(SET_THEME, "light")
+                counts[f"texts in {mode} mode"] += contrast[mode]["checked"]
+                p[f"low contrast ({mode} mode)"] += contrast[mode]["low"]
+            lap("contrast, " + " and ".join(MODES))
+            if name in DARK_SCREENSHOTS:
+                page.screenshot(path=str(shots / (name.replace("/", "_")
+                                .removesuffix(".html") + "_dark.png")))
             if name in SCREENSHOTS:
+                page.evaluate(SET_THEME, "light")
                 page.evaluate(
                     "document.querySelectorAll('details').forEach(d => d.open = false)")
                 out = shots / (name.replace("/", "_").removesuffix(".html") + ".png")
@@ -456,8 +553,9 @@ def _check_pages(todo: queue.Queue, html: Path, base: str, shots: Path, chromium
                     if fig:
                         fig.scroll_into_view_if_needed()
                         page.screenshot(path=str(out.with_name(out.stem + "_figure.png")))
+            lap("screenshots")
         browser.close()
-    return problems, ids, links, counts
+    return problems, ids, links, counts, spent
 
 
 #: The window at which display equations must fit their column (a laptop screen: the
@@ -522,6 +620,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--screenshots", type=Path, default=ROOT / "_build" / "screenshots")
     ap.add_argument("--width", type=int, default=VIEWPORT["width"],
                     help="window width in pixels (default %(default)s)")
+    ap.add_argument("--timings", action="store_true",
+                    help="print the seconds spent per phase of the check and the slowest pages")
     ap.add_argument("--require", action="store_true",
                     help="fail (instead of skipping) when Chromium or Playwright is missing")
     args = ap.parse_args(argv)
@@ -534,7 +634,8 @@ def main(argv: list[str]) -> int:
         import playwright  # noqa: F401
     except ImportError:
         return skip("the Python package playwright is not installed", required)
-    return check(args.html.resolve(), args.screenshots.resolve(), chromium, args.width)
+    return check(args.html.resolve(), args.screenshots.resolve(), chromium, args.width,
+                 timings=args.timings)
 
 
 if __name__ == "__main__":
