@@ -131,10 +131,9 @@ WIDE = ("<div class=\"math\" id=\"wide\"><span class=\"eqno\">(1.2)</span>\\[ y 
 @pytest.mark.skipif(_mathjax_dir() is None, reason="no sphinx-mathjax-offline MathJax here")
 def test_a_display_equation_wider_than_its_column_is_reported(
         tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
-    import shutil
-
     html = tmp_path / "html"
-    shutil.copytree(_mathjax_dir(), html / "mathjax")
+    html.mkdir()
+    (html / "mathjax").symlink_to(_mathjax_dir())  # served as the book's own files
     (html / "fits.html").write_text(EQUATIONS.format(wide=""), encoding="utf-8")
     (html / "wide.html").write_text(EQUATIONS.format(wide=WIDE), encoding="utf-8")
     code = check_site.check(html, tmp_path / "shots", CHROMIUM)

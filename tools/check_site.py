@@ -486,7 +486,8 @@ def _check_pages(todo: queue.Queue, html: Path, base: str, refuse: int, shots: P
         def lap(phase: str) -> None:  # the time since the last lap goes to this phase
             now, task = time.perf_counter(), busy()
             spent["wall", phase, current["page"]] += now - clock[0]
-            spent["busy", phase, current["page"]] += task - clock[1]
+            # (a new document starts its renderer's count again)
+            spent["busy", phase, current["page"]] += task - clock[1] if task >= clock[1] else task
             clock[:] = now, task
 
         while True:
