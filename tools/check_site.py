@@ -1,7 +1,7 @@
 """Check the built book in headless Chromium, page by page, as a reader's browser shows it.
 
 Usage: python tools/check_site.py [--html _build/html] [--screenshots _build/screenshots]
-                                  [--require]
+                                  [--require] [--timings]
 
 Every HTML page of the built book is served from a local server on 127.0.0.1 and opened
 in headless Chromium (Debian's ``chromium`` package, driven by Playwright, which uses the
@@ -28,7 +28,9 @@ checked for:
 
 The pages are checked side by side in ``JOBS`` browsers (one per core, at most 2;
 ``CH6_SITE_JOBS=1`` checks them one after another), the links between them once all are
-done. A few screenshots go to ``_build/screenshots/``. Exit status 1 if any check fails, with
+done. ``--timings`` prints where the time went (per phase: page load, waiting for MathJax,
+each probe, the contrast in both themes, screenshots; and the slowest pages). A few
+screenshots go to ``_build/screenshots/``. Exit status 1 if any check fails, with
 the failures listed per page. Without Chromium (or Playwright) the check is skipped with
 a loud message and exit status 0, unless ``--require`` is given or ``CI`` is set.
 """
