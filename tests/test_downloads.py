@@ -1,24 +1,41 @@
-"""The "Get the code" downloads work as the page says, in a fresh environment.
+"""The "Get the code" downloads work as the page says, away from this checkout.
 
 The wheel, the notebooks' zip and the constraints are made exactly as the book build
-makes them (``book/_ext/ch6_downloads.py``); a fresh virtual environment gets the wheel
-installed with the constraints (pip fetches the dependencies from the package index,
-nothing else), and a notebook unpacked from the zip is re-run there with nbval, away from
-this checkout: the downloaded notebook reproduces its stored outputs with the shipped
-package alone.
+makes them (``book/_ext/ch6_downloads.py``). A notebook unpacked from the zip is re-run
+with nbval in a fresh virtual environment into which pip installed the wheel alone
+(``--no-deps``, from the file: no package index), with this environment's third-party
+packages on its path (but not its ``.pth`` files, so not the checkout's editable ch6):
+the downloaded notebook reproduces its stored outputs with the shipped package and the
+pinned releases. That those are the pinned releases, and that the wheel's dependencies
+are all pinned, is checked from the metadata (the wheel's ``Requires-Dist`` and, through
+them, every installed dependency's): each is pinned in the shipped constraints at a
+version its requirement admits, and that version is the one installed here.
+
+That the shipped constraints install is not re-proved here by a second download of every
+dependency: ``ch6-constraints.txt`` is ``requirements/constraints.txt`` byte for byte
+(asserted below), and ``make`` builds its own ``.venv`` from that file
+(``pip install -c requirements/constraints.txt -e ".[test,book,lab]"``, a superset of what
+the page installs) before any test runs.
 """
 
 from __future__ import annotations
 
+import email
 import os
+import re
 import shutil
 import subprocess
 import sys
+import sysconfig
 import venv
 import zipfile
+from importlib import metadata
 from pathlib import Path
 
 import pytest
+from packaging.requirements import Requirement
+from packaging.utils import canonicalize_name
+from packaging.version import Version
 
 import ch6_downloads
 import ch6_pages
@@ -42,6 +59,11 @@ def built_downloads(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]
     return ch6_downloads.build(tmp_path_factory.mktemp("downloads"), VERSION)
 
 
+def _clean_env() -> dict[str, str]:
+    """This process's environment without what would put the checkout on a path."""
+    return {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+
+
 def test_a_downloaded_notebook_runs_with_the_shipped_wheel(
         built_downloads: dict[str, Path], tmp_path: Path) -> None:
     files = built_downloads
@@ -51,32 +73,134 @@ def test_a_downloaded_notebook_runs_with_the_shipped_wheel(
         assert len(members) == len(ch6_downloads.notebook_files())
         z.extractall(tmp_path / "reader")
     env_dir = tmp_path / "env"
-    venv.EnvBuilder(with_pip=True).create(env_dir)
+    venv.EnvBuilder(with_pip=False).create(env_dir)
     py = env_dir / "bin" / "python"
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env = _clean_env()
+    # pip installs the wheel alone, from the file, while the new environment sees nothing
+    # else (this environment's ch6 would otherwise count as installed)
     install = subprocess.run(
-        # --no-compile: no byte-compiling of every installed module (scipy, sympy,
-        # matplotlib...), the largest part of the install; Python compiles what it imports
-        [str(py), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-         "--no-compile", "-c", str(files["constraints"]), str(files["wheel"]), "nbval",
-         "pytest", "ipykernel"], capture_output=True, text=True, env=env, timeout=600)
+        [sys.executable, "-m", "pip", "--python", str(py), "install", "--quiet",
+         "--disable-pip-version-check", "--no-index", "--no-deps", "--no-compile",
+         str(files["wheel"])], capture_output=True, text=True, env=env, timeout=300)
     assert install.returncode == 0, install.stderr[-3000:]
-    here = subprocess.run([str(py), "-c", "import ch6, pathlib; print(ch6.__file__)"],
-                          capture_output=True, text=True, env=env, cwd=tmp_path)
-    assert str(env_dir) in here.stdout, "ch6 must come from the wheel, not this checkout"
+    # Then this environment's packages (checked against the pins below) go on its path
+    # through a .pth file: its lines only extend sys.path, after the new environment's own
+    # site-packages, and the .pth files of the folders it names (the editable install of
+    # this checkout's ch6 among them) are not run.
+    site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+                          capture_output=True, text=True, env=env, check=True).stdout.strip()
+    assert Path(site).is_relative_to(env_dir), site
+    ours = dict.fromkeys(sysconfig.get_path(k) for k in ("purelib", "platlib"))
+    (Path(site) / "ch6-test-pinned-packages.pth").write_text("\n".join(ours) + "\n")
+    here = subprocess.run(
+        [str(py), "-c", "import ch6, numpy\n"
+         "from jupyter_client.kernelspec import KernelSpecManager\n"
+         "print(ch6.__file__, numpy.__file__, sep='\\n')\n"
+         "print(KernelSpecManager().get_kernel_spec('python3').argv[0])"],
+        capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert here.returncode == 0, here.stderr[-2000:]
+    ch6_file, numpy_file, kernel_python = here.stdout.splitlines()
+    assert Path(ch6_file).is_relative_to(env_dir), (
+        f"ch6 must come from the wheel, not this checkout: {ch6_file}")
+    assert any(Path(numpy_file).is_relative_to(p) for p in ours), numpy_file
+    # the notebook's kernel is this new environment's Python (jupyter_client starts a
+    # kernelspec's "python" as the Python that asks for the kernel)
+    assert kernel_python in (str(py), "python", "python3", "python%d.%d" % sys.version_info[:2]), (
+        f"the kernel python3 would be {kernel_python}, not the new environment's Python")
     nb = tmp_path / "reader" / f"ch6-notebooks-{VERSION}" / ch6_downloads.EXAMPLE
+    # nbval is the one pytest plugin, as where a reader installed it (not the plugins of
+    # this environment, hypothesis among them, which only cost seconds to import)
     run = subprocess.run(
-        [str(py), "-m", "pytest", "--nbval", "-p", "no:cacheprovider", "-q", str(nb)],
-        capture_output=True, text=True, env=env, cwd=nb.parent, timeout=600)
+        [str(py), "-m", "pytest", "-p", "nbval.plugin", "--nbval", "-p", "no:cacheprovider",
+         "-q", str(nb)], capture_output=True, text=True,
+        env=dict(env, PYTEST_DISABLE_PLUGIN_AUTOLOAD="1"), cwd=nb.parent, timeout=600)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-2000:]
     assert " passed" in run.stdout and "failed" not in run.stdout
+
+
+def _pins(text: str) -> dict[str, Version]:
+    pins = {}
+    for line in text.splitlines():
+        m = re.match(r"^([A-Za-z0-9_.-]+)==([^\s;#]+)", line.strip())
+        if m:
+            pins[canonicalize_name(m.group(1))] = Version(m.group(2))
+    return pins
+
+
+def unpinned_dependencies(requires: list[str], pins: dict[str, Version],
+                          extras: tuple[str, ...]) -> tuple[list[str], set[str]]:
+    """What is wrong with ``requires`` (a wheel's ``Requires-Dist``, with ``extras``) and
+    all they need in turn, on this machine: each must be pinned in ``pins``, the pin must
+    satisfy the requirement, and the pinned release must be the one installed here (whose
+    own requirements are followed). Returns the problems and the packages checked."""
+    problems, seen = [], set()
+    todo = [(Requirement(r), ("",) + extras) for r in requires]
+    while todo:
+        req, with_extras = todo.pop()
+        if req.marker is not None and not any(req.marker.evaluate({"extra": e})
+                                              for e in with_extras):
+            continue
+        name = canonicalize_name(req.name)
+        if name not in pins:
+            problems.append(f"{req} is not pinned in the constraints")
+            continue
+        if not req.specifier.contains(pins[name], prereleases=True):
+            problems.append(f"{req} does not admit the pinned {name}=={pins[name]}")
+        key = f"{name}[{','.join(sorted(req.extras))}]"
+        if key in seen:
+            continue
+        seen.add(key)
+        try:
+            installed = metadata.distribution(name)
+        except metadata.PackageNotFoundError:
+            problems.append(f"{name}=={pins[name]} is pinned but not installed here")
+            continue
+        if Version(installed.version) != pins[name]:
+            problems.append(f"{name} {installed.version} is installed here, the constraints "
+                            f"pin {pins[name]} (make env installs the pins)")
+            continue
+        todo += [(Requirement(r), ("",) + tuple(sorted(req.extras)))
+                 for r in installed.requires or []]
+    return problems, {k.split("[")[0] for k in seen}
+
+
+def test_the_wheels_dependencies_are_the_shipped_pins_installed_here(
+        built_downloads: dict[str, Path]) -> None:
+    shipped = built_downloads["constraints"].read_bytes()
+    assert shipped == (ROOT / "requirements" / "constraints.txt").read_bytes()
+    with zipfile.ZipFile(built_downloads["wheel"]) as z:
+        meta = email.message_from_bytes(z.read(f"ch6-{VERSION}.dist-info/METADATA"))
+    requires = meta.get_all("Requires-Dist") or []
+    extras = tuple(meta.get_all("Provides-Extra") or [])
+    assert {"lab", "test", "book"} <= set(extras), extras   # the page installs [lab]
+    # ... and nbval, which the page tells a reader to install to compare the outputs
+    problems, checked = unpinned_dependencies(requires + ["nbval"],
+                                              _pins(shipped.decode()), extras)
+    assert not problems, "\n".join(problems)
+    assert {"numpy", "scipy", "sympy", "matplotlib", "jupyterlab", "nbval",
+            "ipykernel"} <= checked and len(checked) >= 50, sorted(checked)
+
+
+def test_unpinned_or_other_dependencies_are_reported() -> None:
+    pins = {"numpy": Version(metadata.version("numpy"))}
+    problems, _ = unpinned_dependencies(["numpy>=1.26"], pins, ())
+    assert problems == []
+    problems, _ = unpinned_dependencies(["numpy>=1.26", "scipy>=1.11",
+                                         'nbval>=0.11; extra == "test"'], pins, ())
+    assert problems == ["scipy>=1.11 is not pinned in the constraints"]
+    problems, _ = unpinned_dependencies([f"numpy>{pins['numpy']}"], pins, ())
+    assert problems and "does not admit the pinned" in problems[0]
+    other = {"numpy": Version("1.0")}
+    problems, _ = unpinned_dependencies(["numpy"], other, ())
+    assert problems and "is installed here, the constraints pin 1.0" in problems[0]
 
 
 def test_a_wheel_that_does_not_build_is_a_clear_error(tmp_path: Path) -> None:
     broken = tmp_path / "root"
     (broken / "requirements").mkdir(parents=True)
-    (broken / "pyproject.toml").write_text("[project]\nname = 'ch6'\nversion = '0'\n"
-                                           "dependencies = 3\n")
+    # pip rejects it before it sets up a build environment (which costs seconds)
+    (broken / "pyproject.toml").write_text("[build-system]\nrequires = 'setuptools'\n"
+                                           "[project]\nname = 'ch6'\nversion = '0'\n")
     with pytest.raises(ch6_downloads.DownloadError, match="did not build"):
         ch6_downloads.build(tmp_path / "out", VERSION, broken)
 
