@@ -7,8 +7,10 @@ draws figures, saves it with the execute tool (twice: the bytes must not change)
 mutated copy (an edited figure, broken PNG bytes, two figures swapped, a figure deleted,
 claims metadata changed, a printed and a glued number moved by 1e-4 of their size, a
 word changed, a table's last digit flipped) and runs ``pytest --nbval`` on both copies
-in a subprocess under pytest-xdist (``-n 2 --dist loadfile``): the unchanged copy must
-pass and every mutated cell must fail, but the one whose last digit flipped.
+in a subprocess under pytest-xdist (``-n 1 --dist loadfile``: the cells run in a worker,
+so the plugin must be loaded there, not only in the controller; a second worker would
+only cost its start-up): the unchanged copy must pass and every mutated cell must fail,
+but the one whose last digit flipped.
 """
 
 from __future__ import annotations
@@ -218,9 +220,13 @@ def test_execute_is_byte_stable_and_nbval_catches_every_mutation(tmp_path):
     (tmp_path / "pytest.ini").write_text("[pytest]\n", encoding="utf-8")  # not the repo's
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(ROOT / "tools")] + ([os.environ["PYTHONPATH"]] if "PYTHONPATH" in os.environ
-                                 else [])))
-    cmd = [sys.executable, "-m", "pytest", "-p", "nbval_ch6", "-p", "no:cacheprovider",
-           "--nbval", "--nbval-current-env", "-n", "2", "--dist", "loadfile",
+                                 else [])),
+        # only the plugins the run needs (the others, hypothesis among them, would be
+        # imported by the controller and the worker for nothing)
+        PYTEST_DISABLE_PLUGIN_AUTOLOAD="1")
+    cmd = [sys.executable, "-m", "pytest", "-p", "xdist.plugin", "-p", "nbval.plugin",
+           "-p", "nbval_ch6", "-p", "no:cacheprovider",
+           "--nbval", "--nbval-current-env", "-n", "1", "--dist", "loadfile",
            "--junitxml", str(tmp_path / "report.xml"), "reference.ipynb", "mutant.ipynb"]
     run = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True,
                          timeout=300)
@@ -236,6 +242,7 @@ def test_execute_is_byte_stable_and_nbval_catches_every_mutation(tmp_path):
             failed[name] = (bad.get("message") or "") + (bad.text or "")
     log = run.stdout[-3000:] + run.stderr[-2000:]
     assert run.returncode == 1, log
+    assert "bringing up nodes" in run.stdout, log  # the cells ran in an xdist worker
     assert {n for n in passed if n.startswith("reference")} == {
         f"reference::Cell {i}" for i in range(len(CELLS))}, log
     assert "mutant::Cell 11" in passed, log  # a last-digit flip in a table passes
