@@ -83,7 +83,7 @@ def test_a_downloaded_notebook_runs_with_the_shipped_wheel(
          "--disable-pip-version-check", "--no-index", "--no-deps", "--no-compile",
          str(files["wheel"])], capture_output=True, text=True, env=env, timeout=300)
     assert install.returncode == 0, install.stderr[-3000:]
-    # Then this environment's packages (checked against the pins below) go on its path
+    # Then this environment's packages (the pinned ones: see the next test) go on its path
     # through a .pth file: its lines only extend sys.path, after the new environment's own
     # site-packages, and the .pth files of the folders it names (the editable install of
     # this checkout's ch6 among them) are not run.
