@@ -242,7 +242,7 @@ def test_execute_is_byte_stable_and_nbval_catches_every_mutation(tmp_path):
             failed[name] = (bad.get("message") or "") + (bad.text or "")
     log = run.stdout[-3000:] + run.stderr[-2000:]
     assert run.returncode == 1, log
-    assert "bringing up nodes" in run.stdout, log  # the cells ran in an xdist worker
+    assert f"1 worker [{2 * len(CELLS)} items]" in run.stdout, log  # cells ran in a worker
     assert {n for n in passed if n.startswith("reference")} == {
         f"reference::Cell {i}" for i in range(len(CELLS))}, log
     assert "mutant::Cell 11" in passed, log  # a last-digit flip in a table passes
