@@ -37,6 +37,7 @@ import re
 import shutil
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -234,10 +235,7 @@ def check(latex: Path, html: Path | None) -> int:
         print(f"check_pdf: no {pdf}; build it with make pdf", file=sys.stderr)
         return 1
     failures: list[str] = []
-    text = subprocess.run(["pdftotext", "-layout", str(pdf), "-"], capture_output=True,
-                          text=True, check=True).stdout
-    info = subprocess.run(["pdfinfo", str(pdf)], capture_output=True, text=True,
-                          check=True).stdout
+    text, reading, info = _read_pdf(pdf)
     pages = int(re.search(r"^Pages:\s+(\d+)", info, re.M).group(1))
     flat = _words(text)
     # the titles, in order, after the table of contents (which lists them too)
@@ -293,8 +291,6 @@ def check(latex: Path, html: Path | None) -> int:
     if gaps:
         failures.append(f"{len(gaps)} character(s) printed as a gap (no glyph in the font): "
                         + "; ".join(gaps[:5]))
-    reading = subprocess.run(["pdftotext", "-raw", str(pdf), "-"], capture_output=True, text=True,
-                             check=True).stdout
     hyphenated = hyphenated_identifiers(reading, identifiers(tex))
     if hyphenated:
         failures.append(f"{len(hyphenated)} identifier(s) hyphenated: "
@@ -322,6 +318,19 @@ def check(latex: Path, html: Path | None) -> int:
         shutil.copyfile(pdf, dest)
         print(f"check_pdf: copied into the HTML book as {dest.relative_to(html)}")
     return 0
+
+
+def _read_pdf(pdf: Path) -> tuple[str, str, str]:
+    """The PDF's text in its layout (``pdftotext -layout``), in reading order
+    (``pdftotext -raw``), and its ``pdfinfo``: the three tools run side by side (each
+    reads the whole book; together they took as long as the other checks)."""
+    commands = (["pdftotext", "-layout", str(pdf), "-"], ["pdftotext", "-raw", str(pdf), "-"],
+                ["pdfinfo", str(pdf)])
+    with ThreadPoolExecutor(max_workers=len(commands)) as pool:
+        runs = [pool.submit(subprocess.run, cmd, capture_output=True, text=True, check=True)
+                for cmd in commands]
+        layout, raw, info = (run.result().stdout for run in runs)
+    return layout, raw, info
 
 
 def _read(path: Path) -> str:
