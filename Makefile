@@ -11,7 +11,7 @@ STAMP  := $(VENV)/.installed
 .PHONY: help env book pdf print-tex-packages test unit lint nbval execute portable bench clean lock lab check-site
 
 # make pdf needs these programs, from Debian's TeX Live and friends (.ci/run installs them).
-TEX_TOOLS    := xelatex latexmk rsvg-convert pdftotext pdfinfo
+TEX_TOOLS    := xelatex xdvipdfmx latexmk rsvg-convert pdftotext pdfinfo
 TEX_PACKAGES := latexmk texlive-xetex texlive-latex-extra texlive-fonts-recommended \
                 fonts-freefont-otf librsvg2-bin poppler-utils
 
@@ -75,13 +75,19 @@ print-tex-packages:
 # The whole book as a PDF: jupyter-book's LaTeX builder with XeLaTeX, then checked
 # (tools/check_pdf.py: titles in order, no "??", nothing off the page) and copied into
 # the HTML book. Without TeX Live it says so loudly and skips (in CI it fails).
+# latexmk -xelatex: every XeLaTeX pass writes .xdv and xdvipdfmx makes the PDF once, at the
+# end (not once per pass). batchmode: the passes' transcript goes to _build/latex/ch6-book.log
+# only (11,000 lines otherwise); on an error its "!" lines are printed here.
 pdf: $(STAMP)
 	@missing=""; for t in $(TEX_TOOLS); do command -v $$t >/dev/null 2>&1 || missing="$$missing $$t"; done; \
 	if [ -n "$$missing" ]; then \
 	  echo "!!!!!!!! PDF SKIPPED: missing$$missing"; \
 	  echo "!!!!!!!! Debian: apt-get install $(TEX_PACKAGES)"; \
 	  if [ -n "$$CI" ]; then exit 1; fi; exit 0; fi; \
-	$(BIN)/jupyter-book build . --builder pdflatex && $(BIN)/python tools/check_pdf.py
+	LATEXMKOPTS=-xelatex LATEXOPTS="-interaction=batchmode -halt-on-error" \
+	  $(BIN)/jupyter-book build . --builder pdflatex \
+	  || { sed -n '/^!/,+6p' _build/latex/ch6-book.log 2>/dev/null | head -40; exit 1; }; \
+	$(BIN)/python tools/check_pdf.py
 
 # The built book in headless Chromium (Debian's chromium package); skips loudly without it.
 check-site: $(STAMP)
