@@ -72,6 +72,11 @@ PREAMBLE = r"""
 \protected\def\sphinxstyletheadfamily{\sffamily\hyphenpenalty=10000 \exhyphenpenalty=10000 }
 % The table of contents is "Contents" (Sphinx names it after the first toctree caption).
 \addto\captionsenglish{\renewcommand{\contentsname}{Contents}}
+% make pdf: the first pass of a clean build (no .aux yet; latexmk runs three and keeps
+% the last) only collects the labels, contents and index entries: it sets the code
+% without its syntax colours and weights (FreeMono's bold is as wide: the same lines and
+% pages), which is most of the code's cost. Every later pass, so the PDF, has them.
+\IfFileExists{\jobname.aux}{}{\AtBeginDocument{\protected\def\PYG#1#2{{#2}}}}
 """
 
 
