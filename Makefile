@@ -86,7 +86,7 @@ pdf: $(STAMP)
 	  if [ -n "$$CI" ]; then exit 1; fi; exit 0; fi; \
 	LATEXMKOPTS=-xelatex LATEXOPTS="-interaction=batchmode -halt-on-error" \
 	  $(BIN)/jupyter-book build . --builder pdflatex \
-	  || { sed -n '/^!/,+6p' _build/latex/ch6-book.log 2>/dev/null | head -40; exit 1; }; \
+	  || { sed -n '/^!/,+3p' _build/latex/ch6-book.log 2>/dev/null | head -40; exit 1; }; \
 	$(BIN)/python tools/check_pdf.py
 
 # The built book in headless Chromium (Debian's chromium package); skips loudly without it.
