@@ -75,16 +75,16 @@ print-tex-packages:
 # The whole book as a PDF: jupyter-book's LaTeX builder with XeLaTeX, then checked
 # (tools/check_pdf.py: titles in order, no "??", nothing off the page) and copied into
 # the HTML book. Without TeX Live it says so loudly and skips (in CI it fails).
-# latexmk -xelatex: every XeLaTeX pass writes .xdv and xdvipdfmx makes the PDF once, at the
-# end (not once per pass). batchmode: the passes' transcript goes to _build/latex/ch6-book.log
-# only (11,000 lines otherwise); on an error its "!" lines are printed here.
+# batchmode: the passes' transcript goes to _build/latex/ch6-book.log only (11,000 lines
+# otherwise); on an error its "!" lines are printed here. (Not latexmk -xelatex: it saves
+# xdvipdfmx's CPU on two passes but runs it after XeLaTeX, not beside it on the 2nd core.)
 pdf: $(STAMP)
 	@missing=""; for t in $(TEX_TOOLS); do command -v $$t >/dev/null 2>&1 || missing="$$missing $$t"; done; \
 	if [ -n "$$missing" ]; then \
 	  echo "!!!!!!!! PDF SKIPPED: missing$$missing"; \
 	  echo "!!!!!!!! Debian: apt-get install $(TEX_PACKAGES)"; \
 	  if [ -n "$$CI" ]; then exit 1; fi; exit 0; fi; \
-	LATEXMKOPTS=-xelatex LATEXOPTS="-interaction=batchmode -halt-on-error" \
+	LATEXOPTS="-interaction=batchmode -halt-on-error" \
 	  $(BIN)/jupyter-book build . --builder pdflatex \
 	  || { sed -n '/^!/,+3p' _build/latex/ch6-book.log 2>/dev/null | head -40; exit 1; }; \
 	$(BIN)/python tools/check_pdf.py
