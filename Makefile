@@ -41,7 +41,7 @@ $(STAMP): pyproject.toml requirements/constraints.txt
 	  echo "Could not create .venv with PYTHON=$(PYTHON). On Debian/Ubuntu install its venv"; \
 	  echo "package (apt install python3-venv), or name another one: make PYTHON=python3.12"; \
 	  exit 1; }
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt pip
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt pip setuptools
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt -e ".[test,book,lab]"
 	@touch $@
 

@@ -165,7 +165,11 @@ def build(out: Path, version: str, root: Path = ROOT) -> dict[str, Path]:
     out.mkdir(parents=True, exist_ok=True)
     files = {k: out / v for k, v in names(version).items()}
     with tempfile.TemporaryDirectory() as tmp:
+        # --no-build-isolation: with the environment's pinned setuptools (>= 77, as
+        # pyproject.toml's build-system asks), not one pip would fetch from the package
+        # index for every build: nothing loads from the network at build time
         run = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet",
+                              "--no-build-isolation", "--no-index",
                               "--disable-pip-version-check", "-w", tmp, str(root)],
                              capture_output=True, text=True)
         built = list(Path(tmp).glob("ch6-*.whl"))
