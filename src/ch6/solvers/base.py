@@ -19,7 +19,7 @@ step that holds it. The steps themselves are the same steps. A block ends early 
 a step that fails, so the failure is reported from the same step as without blocks. The
 mode is read once, at the first step, from the calling ``solve_ivp``'s arguments; any
 other caller (a loop calling ``step()``, ``solve_ivp`` without ``t_eval`` or with
-``events``) gets one step per call. ``tests/solvers/test_blocks.py`` checks all this,
+``events``) gets one step per call. ``tests/solvers/test_block_steps.py`` checks this,
 and fails if a scipy release changes ``solve_ivp`` so that the mode no longer engages.
 """
 
