@@ -60,14 +60,18 @@ nbval: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
-# The stages in order, each timed (tools/stages.py prints the times at the end).
+# The stages in order, each timed (tools/stages.py prints the times at the end). The PDF
+# (mostly one XeLaTeX process) is built while the browser check reads the HTML pages on
+# the other core; the check waits for the PDF's copy in the book before its link check.
+PDF_IN_BOOK := _build/html/_downloads/ch6/ch6-book.pdf
 test: $(STAMP)
 	@$(BIN)/python tools/stages.py \
 	  "lint=$(BIN)/ruff check ." \
 	  "pytest=$(BIN)/python -m pytest -n $(JOBS) --durations=12" \
 	  "book=$(MAKE) --no-print-directory book" \
-	  "pdf=$(MAKE) --no-print-directory pdf" \
-	  "check-site=$(MAKE) --no-print-directory check-site"
+	  "pdf+check-site=$(MAKE) --no-print-directory pdf & pdf=\$$!; \
+	    $(BIN)/python tools/check_site.py --wait-for $(PDF_IN_BOOK); site=\$$?; \
+	    wait \$$pdf; pdf=\$$?; exit \$$(( pdf ? pdf : site ))"
 
 print-tex-packages:
 	@echo $(TEX_PACKAGES)

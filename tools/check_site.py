@@ -320,8 +320,20 @@ def _jobs() -> int:
 JOBS = 2
 
 
+def _await(path: Path | None, seconds: float) -> None:
+    """Wait until ``path`` exists (another process is writing it: ``make test`` builds the
+    PDF while the pages are checked), at most ``seconds``; then the links are checked."""
+    if path is None or path.exists():
+        return
+    print(f"check_site: waiting for {path.name} before checking the links", flush=True)
+    end = time.monotonic() + seconds
+    while not path.exists() and time.monotonic() < end:
+        time.sleep(0.5)
+
+
 def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"],
-          jobs: int | None = None, timings: bool = False) -> int:
+          jobs: int | None = None, timings: bool = False, wait_for: Path | None = None,
+          wait_seconds: float = 900.0) -> int:
     pages = pages_of(html)
     if not pages:
         print(f"check_site: no HTML pages in {html}; build the book first (make book)",
@@ -369,6 +381,7 @@ def check(html: Path, shots: Path, chromium: str, width: int = VIEWPORT["width"]
                          | {k: v for k, v in counts.items() if k not in _COUNT_ORDER})
 
     # Internal links and anchors, now that every page's ids are known.
+    _await(wait_for, wait_seconds)
     n_links = 0
     for name, hrefs in links.items():
         for href in hrefs:
@@ -635,6 +648,11 @@ def main(argv: list[str]) -> int:
                     help="print the seconds spent per phase of the check and the slowest pages")
     ap.add_argument("--require", action="store_true",
                     help="fail (instead of skipping) when Chromium or Playwright is missing")
+    ap.add_argument("--wait-for", type=Path, default=None, metavar="FILE",
+                    help="before checking the links, wait (at most --wait-seconds) until "
+                         "FILE exists: a file of the book that another process is still "
+                         "writing (make test checks the pages while it builds the PDF)")
+    ap.add_argument("--wait-seconds", type=float, default=900.0)
     args = ap.parse_args(argv)
     required = args.require or bool(os.environ.get("CI"))
     chromium = find_chromium()
@@ -646,7 +664,8 @@ def main(argv: list[str]) -> int:
     except ImportError:
         return skip("the Python package playwright is not installed", required)
     return check(args.html.resolve(), args.screenshots.resolve(), chromium, args.width,
-                 timings=args.timings)
+                 timings=args.timings, wait_for=args.wait_for,
+                 wait_seconds=args.wait_seconds)
 
 
 if __name__ == "__main__":
