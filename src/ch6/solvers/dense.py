@@ -19,6 +19,21 @@ _EPS = float(np.finfo(float).eps)
 _GRID_ULPS = 8.0
 
 
+def _hermite(t: np.ndarray, t0: Any, t1: Any, y0: np.ndarray, y1: np.ndarray,
+             f0: np.ndarray, f1: np.ndarray) -> np.ndarray:
+    """The cubic Hermite interpolant at the points ``t`` (shape (m,)) of steps from
+    ``t0`` to ``t1`` (scalars, or one per point) with end values ``y0``, ``y1`` and
+    slopes ``f0``, ``f1`` (shape (n, 1) for one step, (n, m) for one step per point)."""
+    h = t1 - t0
+    x = (t - t0) / h
+    x2 = x * x
+    h00 = (1.0 + 2.0 * x) * (1.0 - x) ** 2
+    h10 = x * (1.0 - x) ** 2
+    h01 = x2 * (3.0 - 2.0 * x)
+    h11 = x2 * (x - 1.0)
+    return y0 * h00 + (h * f0) * h10 + y1 * h01 + (h * f1) * h11
+
+
 class HermiteDenseOutput(DenseOutput):
     """Cubic Hermite interpolant over one step (values and slopes at both ends).
 
@@ -77,15 +92,8 @@ class HermiteDenseOutput(DenseOutput):
         return super().__call__(t)
 
     def _interpolate(self, t: np.ndarray) -> np.ndarray:
-        h = self.t - self.t_old
-        x = (t - self.t_old) / h
-        x2 = x * x
-        h00 = (1.0 + 2.0 * x) * (1.0 - x) ** 2
-        h10 = x * (1.0 - x) ** 2
-        h01 = x2 * (3.0 - 2.0 * x)
-        h11 = x2 * (x - 1.0)
-        return (np.multiply.outer(self.y_old, h00) + np.multiply.outer(h * self.f_old, h10)
-                + np.multiply.outer(self.y, h01) + np.multiply.outer(h * self.f, h11))
+        return _hermite(t, self.t_old, self.t, self.y_old[:, None], self.y[:, None],
+                        self.f_old[:, None], self.f[:, None])
 
     def _call_impl(self, t: np.ndarray) -> np.ndarray:
         tt = np.atleast_1d(t).astype(float)
@@ -153,15 +161,8 @@ class BlockHermiteDenseOutput(DenseOutput):
         else:
             if self._f is None:
                 self._f = np.array(self._fs).T
-            y0, y1, f0, f1 = self.ys[:, i], self.ys[:, i + 1], self._f[:, i], self._f[:, i + 1]
-            h = t1 - t0
-            x = (tt - t0) / h
-            x2 = x * x
-            h00 = (1.0 + 2.0 * x) * (1.0 - x) ** 2
-            h10 = x * (1.0 - x) ** 2
-            h01 = x2 * (3.0 - 2.0 * x)
-            h11 = x2 * (x - 1.0)
-            y = y0 * h00 + (h * f0) * h10 + y1 * h01 + (h * f1) * h11
+            y0, y1 = self.ys[:, i], self.ys[:, i + 1]
+            y = _hermite(tt, t0, t1, y0, y1, self._f[:, i], self._f[:, i + 1])
             y[:, at0] = y0[:, at0]
             y[:, at1] = y1[:, at1]
         return y[:, 0] if np.ndim(t) == 0 else y
