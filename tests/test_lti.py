@@ -23,6 +23,40 @@ def test_from_tf_errors():
         StateSpace.from_tf([1, 2, 3], [1, 2])
     with pytest.raises(ValueError, match="non-zero"):
         StateSpace.from_tf([1], [0, 1])
+    with pytest.raises(ValueError, match="finite"):
+        StateSpace.from_tf([np.nan], [1, 2])
+
+
+def _tf_cases():
+    rng = np.random.default_rng(6)
+    cases = [([1.0], [0.5, 3.0]), ([1, 3, 3], [1, 2, 1]), ([2.0], [4.0]), ([0, 0, 1.0], [1, 2, 3]),
+             ([0.0, 2.0], [1.0, 3.0]), ([1.0, 0.0], [2, 5, 200.0])]
+    for _ in range(200):
+        k = int(rng.integers(1, 6))
+        m = int(rng.integers(1, k + 1))
+        cases.append((rng.normal(size=m) * 10.0 ** rng.integers(-3, 4),
+                      rng.normal(size=k) * 10.0 ** rng.integers(-3, 4)))
+    return cases
+
+
+def test_from_tf_is_scipys_tf2ss_bit_for_bit():
+    # from_tf writes out scipy.signal.tf2ss's controller canonical form (so that a page
+    # need not import scipy.signal): the same matrices, bit for bit, shapes included.
+    from scipy import signal
+    for num, den in _tf_cases():
+        G = StateSpace.from_tf(num, den)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", signal.BadCoefficients)
+            ref = StateSpace(*signal.tf2ss(num, den))
+        for k in "ABCD":
+            a, b = getattr(G, k), getattr(ref, k)
+            assert a.shape == b.shape and np.array_equal(a, b), (num, den, k, a, b)
+
+
+def test_from_tf_keeps_a_tiny_leading_numerator_coefficient():
+    # scipy's tf2ss drops it (with a warning); MATLAB's tf, and ch6, keep what is given
+    G = StateSpace.from_tf([1e-15, 1.0], [1.0, 1.0])
+    assert G.D[0, 0] == 1e-15 and G.C[0, 0] == 1.0 - 1e-15
 
 
 def test_state_space_shape_errors_and_D_shorthand():

@@ -94,7 +94,23 @@ class StateSpace:
         if num.size > den.size:
             raise ValueError("improper transfer function: the numerator degree exceeds the "
                              "denominator's")
-        return cls(*_signal().tf2ss(num, den))
+        if not (np.isfinite(num).all() and np.isfinite(den).all()):
+            raise ValueError(f"num and den must be finite coefficients, got {num} and {den}")
+        # scipy.signal.tf2ss's arithmetic, written out (importing scipy.signal takes about
+        # a second, and a Transfer Fcn block is realised on pages that never call lsim):
+        # both normalised by den[0], num padded with zeros to den's length, and
+        # A = [-den[1:]; I 0], B = e1, C = num[1:] - num[0] den[1:], D = num[0].
+        # (Unlike scipy, a tiny leading numerator coefficient, |b| <= 1e-14 after the
+        # normalisation, is kept as given, as MATLAB's tf keeps it; scipy drops it with a
+        # BadCoefficients warning. Exact zeros give the same matrices either way.)
+        num, den = num / den[0], den / den[0]
+        num = np.concatenate([np.zeros(den.size - num.size), num])
+        K = den.size
+        if K == 1:  # a gain: no state (scipy's 1x1 zero A, B and C)
+            return cls(np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), num[None, :1])
+        A = np.vstack([-den[None, 1:], np.eye(K - 2, K - 1)])
+        return cls(A, np.eye(K - 1, 1), (num[1:] - num[0] * den[1:])[None, :],
+                   num[None, :1])
 
     @property
     def n_states(self) -> int:
