@@ -48,3 +48,28 @@ def test_a_branch_draws_only_its_own_part():
     branch = [(0.0, 0.0), (1.0, 0.0), (1.0, -4.0), (5.0, -4.0)]
     assert _new_part(branch, drawn) == [(1.0, -3.0), (1.0, -4.0), (5.0, -4.0)]
     assert _new_part(trunk, []) == trunk
+
+
+def test_text_is_measured_as_it_is_drawn_whatever_the_page_sets(mass_spring_damper):
+    # measure() sets the diagram's font settings itself (geometry.FONT_RC, which the
+    # renderer's RC includes, and the font given to each text): a page that sets another
+    # mathtext font or font family gets the same block sizes and the same picture
+    import matplotlib
+
+    from ch6.diagram import geometry, render
+
+    text = "$\\dot{x}$ = v\nGain"
+    assert geometry.FONT_RC.items() <= render.RC.items()
+    geometry.measure.cache_clear()
+    plain = geometry.measure(text, 10.0)
+    geometry.measure.cache_clear()
+    page = {"mathtext.fontset": "cm", "font.family": "serif"}
+    with matplotlib.rc_context(page):
+        assert geometry.measure(text, 10.0) == plain
+    geometry.measure.cache_clear()
+    d = mass_spring_damper()          # its wire labels are mathtext
+    svg = d.svg()
+    geometry.measure.cache_clear()
+    with matplotlib.rc_context(page):
+        assert d.svg() == svg
+    geometry.measure.cache_clear()

@@ -27,6 +27,13 @@ R_SUM = 0.3                    # radius of a round Sum
 #: The arrowhead at the end of a wire (drawing units): its length and half width.
 ARROW_LEN, ARROW_HALF = 0.2, 0.075
 NAME_COLOR, PARAM_COLOR, LABEL_COLOR = "#555555", "#333333", "#1f3f7a"
+#: The font of every text (given to each text itself), and the mathtext font under
+#: which a text is both measured (:func:`measure`) and drawn (the renderer's ``RC``
+#: includes it): the same sizes whatever the page's own rcParams. (Not ``font.family``:
+#: matplotlib caches its font lookups per ``font.*`` setting, so leaving those as the
+#: page has them shares one set of lookups between the diagram and the page's plots.)
+FONT = "DejaVu Sans"
+FONT_RC = {"mathtext.fontset": "dejavusans"}
 
 
 class _Centred:
@@ -139,16 +146,18 @@ def crossing_points(lay: Layout, eps: float = 1e-6) -> list[tuple[float, float]]
 def measure(text: str, size: float) -> tuple[float, float]:
     """Width and height (drawing units) of ``text`` set at ``size`` points, as
     matplotlib sets it (mathtext between dollars); lines split at newlines."""
+    from matplotlib import rc_context
     from matplotlib.font_manager import FontProperties
     from matplotlib.textpath import text_to_path
 
-    prop = FontProperties(family="DejaVu Sans", size=size)
     w = h = 0.0
-    for line in text.split("\n"):
-        lw, lh, _ = text_to_path.get_text_width_height_descent(
-            line, prop, ismath="$" in line)
-        w = max(w, float(lw))
-        h += max(float(lh), 0.95 * size) + 0.25 * size
+    with rc_context(FONT_RC):
+        prop = FontProperties(family=FONT, size=size)
+        for line in text.split("\n"):
+            lw, lh, _ = text_to_path.get_text_width_height_descent(
+                line, prop, ismath="$" in line)
+            w = max(w, float(lw))
+            h += max(float(lh), 0.95 * size) + 0.25 * size
     return w / PT_PER_UNIT, h / PT_PER_UNIT
 
 

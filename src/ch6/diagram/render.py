@@ -11,16 +11,14 @@ import io
 import re
 from functools import lru_cache
 
-from .geometry import ARROW_HALF, ARROW_LEN, INCH_PER_UNIT, Layout
+from .geometry import ARROW_HALF, ARROW_LEN, FONT, FONT_RC, INCH_PER_UNIT, Layout
 
 LINE = 1.0                        # line width, points
 DOT = 0.065
 SUBSYSTEM_FILL = "#eef3fb"
 EPS = 1e-9
-FONT = "DejaVu Sans"
 RC = {"svg.fonttype": "none", "svg.hashsalt": "ch6.diagram", "svg.id": None,
-      "figure.constrained_layout.use": False, "mathtext.fontset": "dejavusans",
-      "font.family": FONT}
+      "figure.constrained_layout.use": False, **FONT_RC}
 
 
 def _shape(ax, b) -> None:
@@ -46,8 +44,8 @@ def _shape(ax, b) -> None:
 
 
 def _text(ax, t) -> None:
-    ax.text(t.x, t.y, t.text, fontsize=t.size, color=t.color, ha="center",
-            va="center", zorder=4)
+    ax.text(t.x, t.y, t.text, fontsize=t.size, fontfamily=FONT, color=t.color,
+            ha="center", va="center", zorder=4)
 
 
 def _arrowhead(ax, a, b) -> None:
