@@ -28,6 +28,9 @@ help:
 	@echo "make bench    ODE4 against a bare numpy RK4 loop; ODE1BE, ODE14X against ODE4"
 	@echo "make clean    remove _build/ and caches"
 
+# The pinned set is installed by uv (pinned too, installed by pip): the same versions
+# pip would install, downloaded and unpacked in parallel and byte-compiled up front as
+# pip does (pip alone took about 90 s of CPU on one core here; uv about 10).
 $(STAMP): pyproject.toml requirements/constraints.txt
 	@$(PYTHON) -c 'import sys, venv, ensurepip; sys.exit(sys.version_info < (3, 11))' \
 	  >/dev/null 2>&1 || { \
@@ -41,8 +44,9 @@ $(STAMP): pyproject.toml requirements/constraints.txt
 	  echo "Could not create .venv with PYTHON=$(PYTHON). On Debian/Ubuntu install its venv"; \
 	  echo "package (apt install python3-venv), or name another one: make PYTHON=python3.12"; \
 	  exit 1; }
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt pip setuptools
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt -e ".[test,book,lab]"
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c requirements/constraints.txt pip setuptools uv
+	$(BIN)/uv pip install --quiet --python $(BIN)/python --compile-bytecode \
+	  -c requirements/constraints.txt -e ".[test,book,lab]"
 	@touch $@
 
 env: $(STAMP)
@@ -121,7 +125,7 @@ clean:
 # Re-pin the environment after changing dependencies in pyproject.toml.
 lock:
 	rm -rf .venv-lock && $(PYTHON) -m venv .venv-lock
-	.venv-lock/bin/python -m pip install --quiet --upgrade pip
+	.venv-lock/bin/python -m pip install --quiet --upgrade pip uv
 	.venv-lock/bin/python -m pip install --quiet -e ".[test,book,lab]"
 	(echo "# Pinned environment of ch6 (pip constraints). Regenerate with: make lock"; \
 	 .venv-lock/bin/python -m pip freeze --all --exclude-editable | grep -v '^ch6') > requirements/constraints.txt
