@@ -1,11 +1,16 @@
 """Units on the wires (ch6.diagram.units), the page's parameters in a diagram's
-description and in its Xcos context, and a parameter study run in Scilab."""
+description and in its Xcos context, and two parameter studies run in Scilab (one process)."""
 
 from __future__ import annotations
 
+import functools
 import os
 import shutil
+import signal
 import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -190,51 +195,112 @@ def test_xcos_writes_the_context_and_the_dialog_expressions():
 def _scilab():
     if shutil.which("scilab") and shutil.which("xvfb-run"):
         return ["xvfb-run", "-a", "scilab", "-nw", "-nb", "-quit", "-f"]
-    msg = "Scilab is not installed: the Xcos parameter study was not run"
+    msg = "Scilab is not installed: the Xcos parameter studies were not run"
     if os.environ.get("CI"):
         pytest.fail("FAILED in CI: " + msg)
     pytest.skip(msg)
 
 
-#: Seconds a Scilab parameter study may take.
-STUDY_SECONDS = 120
+#: Seconds the Scilab process running both parameter studies may take.
+STUDY_SECONDS = 150
 
 
-def _study(tmp_path, d: Diagram, t_end: float, h: float, change: dict,
-           variables: list[str], as_struct: bool = True
-           ) -> tuple[np.ndarray, np.ndarray, float]:
-    """The last sample of the To Workspace ``variables`` of ``d`` run in Scilab as
-    exported, then with the context changed by ``change``: by ``scicos_simulate(scs_m,
-    list(), struct(...), "nw")``, or (``as_struct=False``) by lines added to the
-    diagram's context, as Simulation > Set Context does: (before, after, time of the
-    last sample)."""
+@dataclass
+class Study:
+    """A parameter study for Scilab: ``diagram`` run for ``t_end`` at ``h`` as exported,
+    then with the context changed by ``change``, by ``scicos_simulate(scs_m, list(),
+    struct(...), "nw")`` or (``as_struct=False``) by lines added to the diagram's
+    context, as Simulation > Set Context does; the last sample of the To Workspace
+    ``variables`` of each run is compared."""
+
+    name: str
+    diagram: Diagram
+    t_end: float
+    h: float
+    change: dict
+    variables: list
+    as_struct: bool = True
+
+    def lines(self, tmp: Path) -> str:
+        last = ", ".join(f"{v}.values($)" for v in self.variables)
+        if self.as_struct:
+            struct = ", ".join(f'"{k}", {v!r}' for k, v in self.change.items())
+            rerun = f'Info = scicos_simulate(scs_m, list(), struct({struct}), "nw");\n'
+        else:
+            rerun = "".join(f'scs_m.props.context($+1) = "{k} = {v!r}";\n'
+                            for k, v in self.change.items())
+            rerun += 'Info = scicos_simulate(scs_m, list(), "nw");\n'
+        return (f'importXcosDiagram("{tmp / (self.name + ".zcos")}");\n'
+                'Info = scicos_simulate(scs_m, list(), "nw");\n'
+                f"base = [{last}];\n" + rerun +
+                f'fprintfMat("{tmp / (self.name + ".txt")}", [base, {last}, '
+                f'{self.variables[0]}.time($)], "%.17g");\n')
+
+
+def _disk_study() -> Study:
+    P = _params()
+    d = disk(P)
+    d.check_units(P)
+    return Study("disk", d, 2.0, 0.01, {"b": 1.0}, ["E_lost"])
+
+
+@functools.cache
+def _p6_22() -> Any:
+    import ch6_stored as stored                        # book/_ext, on sys.path
+    root = Path(__file__).resolve().parents[2]
+    nb = root / "book" / "problems" / "p6_22_locomotive_cars.ipynb"
+    return next(s for s in stored.read_notebook(nb) if s.name == "p6_22")
+
+
+def _cars_study() -> Study:
+    s = _p6_22()
+    d = s.diagram                                      # the first surge oscillations
+    return Study("cars", d, 20.0, s.h, {"k": 2 * d.context["k"]},
+                 ["z1_dot", "z1_minus_z2"], as_struct=False)
+
+
+@pytest.fixture(scope="module")
+def studies(tmp_path_factory) -> dict:
+    """Both parameter studies, run one after the other in one Scilab process:
+    {name: (before, after, time of the last sample)}, or {name: why there is none}."""
     cmd = _scilab()
-    (tmp_path / "m.zcos").write_bytes(xcos.zcos_bytes(d, t_end, h))
-    script = tmp_path / "run.sce"
-    out = tmp_path / "out.txt"
-    last = ", ".join(f"{v}.values($)" for v in variables)
-    if as_struct:
-        struct = ", ".join(f'"{k}", {v!r}' for k, v in change.items())
-        rerun = f'Info = scicos_simulate(scs_m, list(), struct({struct}), "nw");\n'
-    else:
-        rerun = "".join(f'scs_m.props.context($+1) = "{k} = {v!r}";\n'
-                        for k, v in change.items())
-        rerun += 'Info = scicos_simulate(scs_m, list(), "nw");\n'
-    script.write_text(
-        "loadXcosLibs(); loadScicos();\n"
-        f'importXcosDiagram("{tmp_path / "m.zcos"}");\n'
-        'Info = scicos_simulate(scs_m, list(), "nw");\n'
-        f"base = [{last}];\n" + rerun +
-        f'fprintfMat("{out}", [base, {last}, {variables[0]}.time($)], "%.17g");\n'
-        # Scilab 6.1.1 may corrupt its heap re-simulating a State-Space diagram
-        # ("corrupted size vs. prev_size") and then hang on exit: end it at once
-        'unix("kill -9 " + string(getpid()));\n')
-    subprocess.run(cmd + [str(script)], cwd=tmp_path, timeout=STUDY_SECONDS,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    assert out.exists(), "Scilab wrote no result"
-    row = np.loadtxt(out)
-    n = len(variables)
-    return row[:n], row[n:2 * n], float(row[-1])
+    tmp = tmp_path_factory.mktemp("study")
+    runs = [_disk_study(), _cars_study()]
+    lines = ["loadXcosLibs(); loadScicos();"]
+    for st in runs:
+        (tmp / f"{st.name}.zcos").write_bytes(xcos.zcos_bytes(st.diagram, st.t_end, st.h))
+        # each in a try: a Scilab error in one leaves the other to run, and says why
+        lines.append(f"try\n{st.lines(tmp)}catch\n  mputl(strcat(lasterror(), ' '), "
+                     f'"{tmp / (st.name + ".err")}");\nend')
+    # Scilab 6.1.1 may corrupt its heap re-simulating a State-Space diagram
+    # ("corrupted size vs. prev_size") and then hang on exit: end it at once
+    lines.append('unix("kill -9 " + string(getpid()));')
+    (tmp / "run.sce").write_text("\n".join(lines) + "\n")
+    proc = subprocess.Popen(cmd + [str(tmp / "run.sce")], cwd=tmp,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        proc.wait(timeout=STUDY_SECONDS)
+        ended = "Scilab ended without writing it"
+    except subprocess.TimeoutExpired:   # the studies without a result fail below
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        ended = f"no answer from Scilab in {STUDY_SECONDS} s (both studies)"
+    out: dict[str, Any] = {}
+    for st in runs:
+        f, err = tmp / f"{st.name}.txt", tmp / f"{st.name}.err"
+        row = np.loadtxt(f) if f.exists() else None
+        n = len(st.variables)
+        out[st.name] = (row[:n], row[n:2 * n], float(row[-1])) if row is not None else (
+            "Scilab: " + err.read_text().strip() if err.exists()
+            else ended)
+    return out
+
+
+def _result(studies: dict, name: str) -> tuple[np.ndarray, np.ndarray, float]:
+    got = studies[name]
+    assert not isinstance(got, str), f"the {name} study wrote no result: {got}"
+    return got
 
 
 def _last_state(diagram: Diagram, t_end: float, h: float, t_last: float) -> np.ndarray:
@@ -243,14 +309,12 @@ def _last_state(diagram: Diagram, t_end: float, h: float, t_last: float) -> np.n
     return sol.y[:, int(np.argmin(abs(sol.t - t_last)))]
 
 
-def test_a_parameter_study_in_scilab_matches_the_python_run(tmp_path):
+def test_a_parameter_study_in_scilab_matches_the_python_run(studies):
     """scicos_simulate(scs_m, list(), struct("b", 1), "nw") against the page's
     diagram with b = 1: its expressions evaluated again, recompiled, run by ODE4."""
-    P = _params()
-    d = disk(P)
-    d.check_units(P)
-    t_end, h = 2.0, 0.01
-    (base,), (lost,), t_last = _study(tmp_path, d, t_end, h, {"b": 1.0}, ["E_lost"])
+    st = _disk_study()
+    d, t_end, h = st.diagram, st.t_end, st.h
+    (base,), (lost,), t_last = _result(studies, "disk")
     ref0 = _last_state(d, t_end, h, t_last)
     ref1 = _last_state(d.with_context({"b": 1.0}), t_end, h, t_last)
     assert abs(t_last - (t_end - h)) < 1e-9
@@ -259,27 +323,24 @@ def test_a_parameter_study_in_scilab_matches_the_python_run(tmp_path):
     assert abs(lost - base) > 1.0                    # the study changed the run
 
 
-def test_a_matrix_parameter_study_in_scilab_matches_the_python_run(tmp_path):
+def test_a_state_space_dialog_is_a_matrix_of_the_context():
+    st = _cars_study()
+    xml = xcos.content_xml(st.diagram, st.t_end, st.h)
+    assert "-k/m1" in xml and "1/m1" in xml            # the dialog of A, of B
+
+
+def test_a_matrix_parameter_study_in_scilab_matches_the_python_run(studies):
     """6.22's State-Space A and B are written as matrices of the context
     (``[0, 1, ...; -k/m1, ...]``): doubling the coupler stiffness k in Scilab's
     context changes A, and the run matches the page's diagram with k doubled. The
     change goes into the context's lines: Scilab 6.1.1's ``scicos_simulate`` with a
     ``struct`` corrupts its heap on this diagram (also with A as bare numbers) and
     never exits."""
-    import ch6_stored as stored                        # book/_ext, on sys.path
-    from pathlib import Path
-    root = Path(__file__).resolve().parents[2]
-    nb = root / "book" / "problems" / "p6_22_locomotive_cars.ipynb"
-    s = next(s for s in stored.read_notebook(nb) if s.name == "p6_22")
-    d = s.diagram
-    xml = xcos.content_xml(d, 20.0, s.h)
-    assert "-k/m1" in xml and "1/m1" in xml            # the dialog of A, of B
-    k2 = 2 * d.context["k"]
-    t_end = 20.0                                       # the first surge oscillations
-    before, after, t_last = _study(tmp_path, d, t_end, s.h, {"k": k2},
-                                   ["z1_dot", "z1_minus_z2"], as_struct=False)
-    ref0 = _last_state(d, t_end, s.h, t_last)
-    ref1 = _last_state(d.with_context({"k": k2}), t_end, s.h, t_last)
+    st = _cars_study()
+    d, t_end, h = st.diagram, st.t_end, st.h
+    before, after, t_last = _result(studies, "cars")
+    ref0 = _last_state(d, t_end, h, t_last)
+    ref1 = _last_state(d.with_context(st.change), t_end, h, t_last)
     y0 = np.array([ref0[1], ref0[0] - ref0[2]])        # C picks v1 and z1 - z2
     y1 = np.array([ref1[1], ref1[0] - ref1[2]])
     assert np.allclose(before, y0, rtol=1e-6, atol=0)
