@@ -8,8 +8,9 @@ own with its inputs held as sources), opens each ``.zcos`` in one Scilab process
 diagram: the compiled right-hand side under ODE4 at the same step, sampled where the
 ``SampleCLK`` of each To Workspace fires (t = 0, h, 2h, ..., before t_end). Each file
 has its own time limit: a file Scilab hangs on fails with its name, and the rest run
-in a new Scilab process. Without Scilab (``scilab``, ``xvfb-run``) it skips and says
-so; in CI (``CI`` set) it fails.
+in a new Scilab process. The same process then runs the Scope-labels check
+(``ch6_scopes.sce``, with graphics) and, last, ``fault_hang``. Without Scilab
+(``scilab``, ``xvfb-run``) these tests skip and say so; in CI (``CI`` set) they fail.
 
 The page's runs are long (10^5 RK4 steps for 6.27), so their states at the compared
 samples are stored in ``tests/data/xcos_reference.npz`` (``python
@@ -184,6 +185,24 @@ function run_one(f, out, vars, rows)
   end
   mputl("ok", out + ".status");
 endfunction
+// the Scope-labels check (_SCOPES): the axes' labels and legends of every window
+function out = labels(tag)
+  out = [];
+  for i = winsid()
+    f = findobj("figure_id", i);
+    ax = f.children(f.children.type == "Axes");
+    for a = ax'
+      b = a.axes_bounds;
+      lg = a.children(a.children.type == "Legend");
+      t = ""; c = "";
+      if lg <> [] then
+        t = strcat(lg.text, "|"); c = strcat(string(lg.links.foreground), " ");
+      end
+      out = [out; strcat([tag, string(b(2)), a.x_label.text, a.y_label.text, t, c], "~")];
+    end
+  end
+  xdel(winsid());
+endfunction
 """
 
 #: At most this many samples of each signal are compared (evenly spread over the run,
@@ -197,6 +216,9 @@ SEGMENTS = 6
 #: RK4 step, before it counts as hung.
 FILE_SECONDS = 40.0
 FILE_SECONDS_PER_STEP = 1e-3
+#: Seconds fault_hang (a file Scilab never returns from) is given before it counts as
+#: hung: its import takes about 1 s.
+HANG_SECONDS = 5.0
 
 
 @dataclass
@@ -210,6 +232,8 @@ class Case:
     tol: float = DEFAULT_TOL
     why: str = ""
     seconds: float = 0.0            # the time limit in Scilab (0: from the steps)
+    script: str = ""                # Scilab lines run instead of run_one (their own
+                                    # check reads what they write)
 
     def limit(self) -> float:
         if self.seconds:
@@ -388,7 +412,7 @@ def _extra_cases() -> list[Case]:
     # it: Scilab 6.1 never returns from simulating it (last: no restart after it)
     alone = next(s for s in STORED if s.name == "p6_27_2")
     hangs = Case("fault_hang", xcos.zcos_bytes(alone.diagram, alone.t_end, alone.h),
-                 [("Q", "Q", 1)], None, seconds=10.0)
+                 [("Q", "Q", 1)], None, seconds=HANG_SECONDS)
     return [ok, ramp, broken, stops, differs, hangs]
 
 
@@ -442,6 +466,13 @@ def _run_scilab(cmd, cases, tmp, work=None) -> str:
     while todo:
         lines = [_SCRIPT]
         for c in todo:
+            if c.script:
+                status = f'"{tmp / c.name}.status"'
+                lines.append(f'mputl("started", {status});\ntry\n{c.script}\n'
+                             f'  mputl("ok", {status});\ncatch\n'
+                             f'  mputl("failed: " + strcat(lasterror(), " "), {status});\n'
+                             'end')
+                continue
             f = tmp / f"{c.name}.zcos"
             f.write_bytes(c.zcos)
             names = " ".join(f'"{v}"' for v, _, _ in c.taps)
@@ -457,7 +488,8 @@ def _run_scilab(cmd, cases, tmp, work=None) -> str:
         with open(log, "w") as fh:
             proc = subprocess.Popen(cmd + [str(script)], stdout=fh,
                                     stderr=subprocess.STDOUT, cwd=tmp,
-                                    start_new_session=True)
+                                    start_new_session=True,
+                                    env=dict(os.environ, MESA_GL_VERSION_OVERRIDE="3.0"))
         if work is not None:
             work()
             work = None
@@ -492,14 +524,15 @@ def scilab_runs(tmp_path_factory):
     cmd = _scilab()
     if cmd is None:
         msg = ("Scilab is not installed (apt-get install scilab xvfb xauth): the "
-               "Xcos models were not checked in Scilab")
+               "Xcos models and the Scope labels were not checked in Scilab")
         if os.environ.get("CI"):
             pytest.fail("FAILED in CI: " + msg)
         print("\n" + "!" * 88 + "\n" + msg + "\n" + "!" * 88)
         pytest.skip(msg)
     tmp = tmp_path_factory.mktemp("xcos")
     t0 = time.perf_counter()
-    cases = [_page_case(s) for s in STORED] + _extra_cases()
+    extra = _extra_cases()             # the last, fault_hang, ends the process
+    cases = [_page_case(s) for s in STORED] + extra[:-1] + [_scopes_case(tmp)] + extra[-1:]
     refs: dict[str, Any] = {}
 
     def work():                 # the page's runs, while Scilab runs
@@ -513,12 +546,14 @@ def scilab_runs(tmp_path_factory):
     out = _run_scilab(cmd, cases, tmp, work)
     wall = time.perf_counter() - t0
     results = {c.name: _check(c, tmp, refs.get(c.name), out) for c in cases}
-    return cases, results, wall
+    return cases, results, wall, tmp
 
 
 def _check(c: Case, tmp: Path, ref, out: str) -> tuple[list[str], str]:
     """(problems, report line) of one case."""
     msg = _status(tmp, c) or "not run"
+    if c.script:
+        return ([] if msg == "ok" else [f"{c.name}: {msg}"]), f"{c.name:12s} {msg}"
     if not c.taps:
         if msg != "imported":
             return [f"{c.name}: {msg}"], f"{c.name:12s} {msg}"
@@ -552,10 +587,10 @@ def _check(c: Case, tmp: Path, ref, out: str) -> tuple[list[str], str]:
 
 
 def test_every_diagram_runs_in_scilab(scilab_runs):
-    cases, results, wall = scilab_runs
+    cases, results, wall, _ = scilab_runs
     problems = []
     for c in cases:
-        if c.name in FAULTS:
+        if c.name in FAULTS or c.script:
             continue
         p, line = results[c.name]
         print(line)
@@ -568,7 +603,7 @@ def test_every_diagram_runs_in_scilab(scilab_runs):
 
 @pytest.mark.parametrize("name", sorted(FAULTS))
 def test_a_fault_fails_with_the_diagram_and_scilabs_message(scilab_runs, name):
-    cases, results, wall = scilab_runs
+    cases, results, wall, _ = scilab_runs
     problems, line = results[name]
     assert problems, f"{name}: expected a failure"
     text = "\n".join(problems)
@@ -811,60 +846,44 @@ if __name__ == "__main__":
     refresh()
 
 
-_SCOPES = """
-loadXcosLibs(); loadScicos();
-function out = labels(tag)
-  out = [];
-  for i = winsid()
-    f = findobj("figure_id", i);
-    ax = f.children(f.children.type == "Axes");
-    for a = ax'
-      b = a.axes_bounds;
-      lg = a.children(a.children.type == "Legend");
-      t = ""; c = "";
-      if lg <> [] then
-        t = strcat(lg.text, "|"); c = strcat(string(lg.links.foreground), " ");
-      end
-      out = [out; strcat([tag, string(b(2)), a.x_label.text, a.y_label.text, t, c], "~")];
-    end
-  end
-  xdel(winsid());
-endfunction
+#: Run in the fixture's Scilab process, after the page's models (which never exec
+#: ch6_scopes.sce) and before fault_hang; {dir} is the directory of its files.
+_SCOPES = """d = "{dir}/";
 r = [];
-importXcosDiagram("p6_01.zcos"); xcos_simulate(scs_m, 4); r = [r; labels("bare")];
-exec("ch6_scopes.sce", -1);
+importXcosDiagram(d + "p6_01.zcos"); xcos_simulate(scs_m, 4); r = [r; labels("bare")];
+exec(d + "ch6_scopes.sce", -1);
 for m = ["p6_01", "p6_22", "p6_03", "p6_03"]
-  importXcosDiagram(m + ".zcos"); xcos_simulate(scs_m, 4); r = [r; labels(m)];
+  importXcosDiagram(d + m + ".zcos"); xcos_simulate(scs_m, 4); r = [r; labels(m)];
 end
-mputl(r, "labels.txt");
-unix("kill -9 " + string(getpid()));
+mputl(r, d + "labels.txt");
 """
 
 
-def test_ch6_scopes_labels_every_scope_window_after_a_run(tmp_path):
+def _scopes_case(tmp: Path) -> Case:
+    """The Scope-labels run (test_ch6_scopes_labels_every_scope_window_after_a_run),
+    its files in tmp/scopes."""
+    d = tmp / "scopes"
+    d.mkdir()
+    for s in STORED:
+        if s.name in ("p6_01", "p6_22", "p6_03"):          # a few steps are enough
+            (d / f"{s.name}.zcos").write_bytes(xcos.zcos_bytes(s.diagram, 20 * s.h, s.h))
+    (d / xcos.SCOPES_SCRIPT_NAME).write_text(xcos.SCOPES_SCRIPT)
+    return Case("scope_labels", b"", [], seconds=120.0, script=_SCOPES.replace("{dir}", str(d)))
+
+
+def test_ch6_scopes_labels_every_scope_window_after_a_run(scilab_runs):
     """ch6_scopes.sce, exec'd once, labels the Scope windows after every xcos_simulate
     (what the GUI's Start calls, with graphics under xvfb): the time axis, each plot's
     signals and units, a legend with one entry per curve in the scope's colour order
     (CMSCOPE: 6.1, 6.22; CSCOPE of a Mux: 6.3, run twice). Without it the axes stay
     "t" and "y"."""
-    cmd = _scilab()
-    if cmd is None:
-        msg = "Scilab is not installed: the Scope labels were not checked"
-        if os.environ.get("CI"):
-            pytest.fail("FAILED in CI: " + msg)
-        pytest.skip(msg)
-    for s in STORED:
-        if s.name in ("p6_01", "p6_22", "p6_03"):          # a few steps are enough
-            (tmp_path / f"{s.name}.zcos").write_bytes(
-                xcos.zcos_bytes(s.diagram, 20 * s.h, s.h))
-    (tmp_path / xcos.SCOPES_SCRIPT_NAME).write_text(xcos.SCOPES_SCRIPT)
-    (tmp_path / "run.sce").write_text(_SCOPES)
-    subprocess.run(cmd + ["run.sce"], cwd=tmp_path, timeout=150,
-                   env=dict(os.environ, MESA_GL_VERSION_OVERRIDE="3.0"),
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    assert (tmp_path / "labels.txt").exists(), "Scilab wrote no labels"
+    cases, results, wall, tmp = scilab_runs
+    problems, _ = results["scope_labels"]
+    assert not problems, problems
+    labels = tmp / "scopes" / "labels.txt"
+    assert labels.exists(), "Scilab wrote no labels"
     got: dict[str, list] = {}
-    for line in (tmp_path / "labels.txt").read_text(encoding="utf-8").splitlines():
+    for line in labels.read_text(encoding="utf-8").splitlines():
         tag, y0, *rest = line.split("~")
         got.setdefault(tag, []).append((float(y0), *rest))
     top_down = {tag: [r[1:] for r in sorted(rows)] for tag, rows in got.items()}
