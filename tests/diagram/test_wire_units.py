@@ -201,6 +201,9 @@ def _scilab():
     pytest.skip(msg)
 
 
+#: Java's fast JIT tier only and one GC thread, as in test_xcos.py (Java does the file
+#: import only, never the numbers).
+SCILAB_ENV = {"_JAVA_OPTIONS": "-XX:TieredStopAtLevel=1 -XX:+UseSerialGC"}
 #: Seconds the Scilab process running both parameter studies may take.
 STUDY_SECONDS = 150
 
@@ -278,7 +281,7 @@ def studies(tmp_path_factory) -> dict:
     (tmp / "run.sce").write_text("\n".join(lines) + "\n")
     proc = subprocess.Popen(cmd + [str(tmp / "run.sce")], cwd=tmp,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+                            start_new_session=True, env=dict(os.environ, **SCILAB_ENV))
     try:
         proc.wait(timeout=STUDY_SECONDS)
         ended = "Scilab ended without writing it"

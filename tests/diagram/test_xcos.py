@@ -155,6 +155,13 @@ def test_expressions():
 
 
 # -- in Scilab -----------------------------------------------------------------------------
+#: The environment of Scilab, beyond the tests' own: graphics under xvfb (the Scope
+#: labels); Java's fast JIT tier only and one GC thread (Java does the file import
+#: only, never the numbers; with these a model costs about 0.7 s less CPU).
+SCILAB_ENV = {"MESA_GL_VERSION_OVERRIDE": "3.0",
+              "_JAVA_OPTIONS": "-XX:TieredStopAtLevel=1 -XX:+UseSerialGC"}
+
+
 def _scilab() -> list[str] | None:
     if shutil.which("scilab") and shutil.which("xvfb-run"):
         return ["xvfb-run", "-a", "scilab", "-nw", "-nb", "-quit", "-f"]
@@ -489,7 +496,7 @@ def _run_scilab(cmd, cases, tmp, work=None) -> str:
             proc = subprocess.Popen(cmd + [str(script)], stdout=fh,
                                     stderr=subprocess.STDOUT, cwd=tmp,
                                     start_new_session=True,
-                                    env=dict(os.environ, MESA_GL_VERSION_OVERRIDE="3.0"))
+                                    env=dict(os.environ, **SCILAB_ENV))
         if work is not None:
             work()
             work = None
