@@ -157,7 +157,7 @@ def test_expressions():
 # -- in Scilab -----------------------------------------------------------------------------
 #: The environment of Scilab, beyond the tests' own: graphics under xvfb (the Scope
 #: labels); Java's fast JIT tier only and one GC thread (Java does the file import
-#: only, never the numbers; with these a model costs about 0.7 s less CPU).
+#: only, never the numbers; with these Scilab's CPU for this file went from 61 to 44 s).
 SCILAB_ENV = {"MESA_GL_VERSION_OVERRIDE": "3.0",
               "_JAVA_OPTIONS": "-XX:TieredStopAtLevel=1 -XX:+UseSerialGC"}
 
