@@ -194,3 +194,60 @@ def test_lsim_hold_is_required_and_named():
         lsim(([1.0], [1.0, 1.0]), np.ones(t.size), t)
     with pytest.raises(ValueError, match="hold must be"):
         lsim(([1.0], [1.0, 1.0]), np.ones(t.size), t, hold="linear")
+
+
+def _lsim_cases():
+    rng = np.random.default_rng(11)
+    for trial in range(60):
+        ns, ni, no = (int(rng.integers(1, k)) for k in (5, 3, 3))
+        A = rng.normal(size=(ns, ns)) - 2 * np.eye(ns)
+        B, C = rng.normal(size=(ns, ni)), rng.normal(size=(no, ns))
+        D = rng.normal(size=(no, ni)) * (trial % 2)
+        n = int(rng.integers(2, 200))
+        t = (0.3 if trial % 7 == 3 else 0.0) + [1e-3, 0.01, np.pi / 1000][trial % 3] * np.arange(n)
+        u = rng.normal(size=(n, ni)) if trial % 4 else np.zeros((n, ni))   # some zero inputs
+        if ni == 1 and trial % 3 == 0:
+            u = u[:, 0]
+        x0 = None if trial % 5 == 0 else rng.normal(size=ns)
+        yield StateSpace(A, B, C, D), u, t, x0
+
+
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_lsim_is_scipys_lsim_bit_for_bit(hold):
+    # lsim writes out scipy.signal.lsim's discretisation (a page calling it need not
+    # import scipy.signal): the same outputs, states and times, bit for bit, for MIMO
+    # systems, zero inputs (scipy's own branch), a start after 0 and a transfer function
+    from scipy import signal
+    cases = list(_lsim_cases())
+    t = np.linspace(0, 2, 401)
+    cases.append((([2.0, 1.0], [1.0, 0.4, 9.0]), (t < 0.5).astype(float), t, None))
+    for sys, u, t, x0 in cases:
+        y, tt, x = lsim(sys, u, t, x0, hold=hold)
+        ref = sys.to_scipy() if isinstance(sys, StateSpace) else signal.TransferFunction(*sys)
+        ty, yy, xx = signal.lsim(ref, u, t, X0=x0, interp=(hold == "foh"))
+        xx = np.asarray(xx)
+        assert np.array_equal(tt, ty) and np.array_equal(y, yy), (sys, hold)
+        assert np.array_equal(x, xx[:, None] if xx.ndim == 1 else xx), (sys, hold)
+    # a scipy LTI object is accepted as it is
+    y, _, _ = lsim(signal.TransferFunction([1.0], [0.5, 3.0]), np.ones(t.size), t, hold=hold)
+    assert np.array_equal(y, lsim(([1.0], [0.5, 3.0]), np.ones(t.size), t, hold=hold)[0])
+
+
+def test_lsim_needs_no_scipy_signal():
+    import subprocess
+    import sys
+    code = ("import sys, numpy as np\nfrom ch6.lti import lsim\nt = np.linspace(0, 1, 11)\n"
+            "lsim(([1.0], [1.0, 2.0]), np.ones(11), t, hold='foh')\n"
+            "print('scipy.signal' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "False"
+
+
+def test_lsim_input_columns_and_start_time_errors():
+    t = np.linspace(0, 1, 11)
+    two = StateSpace(-np.eye(2), np.eye(2), np.eye(2), 0)
+    with pytest.raises(ValueError, match=r"2 input\(s\)"):
+        lsim(two, np.ones(11), t, hold="zoh")
+    with pytest.raises(ValueError, match="starts at -1 < 0"):
+        lsim(([1.0], [1.0, 2.0]), np.ones(11), t - 1.0, hold="zoh")

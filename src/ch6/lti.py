@@ -18,6 +18,7 @@ sample to the next (zero-order hold, ZOH) and interpolates a smooth one linearly
 
 from __future__ import annotations
 
+import sys as _sys
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
@@ -211,14 +212,17 @@ def lsim(sys: Any, u: Any, t: Any, x0: Any = None, *, hold: str | None = None
     if hold not in HOLDS:
         raise ValueError(f'hold must be "zoh" (zero-order hold) or "foh" (first-order hold), '
                          f'got {hold!r}')
+    # (a scipy LTI object can only come from a caller that imported scipy.signal)
+    signal = _sys.modules.get("scipy.signal")
     if isinstance(sys, StateSpace):
-        model = sys.to_scipy()
-    elif isinstance(sys, _signal().lti):
         model = sys
+    elif signal is not None and isinstance(sys, signal.lti):
+        ss = sys.to_ss()
+        model = StateSpace(ss.A, ss.B, ss.C, ss.D)
     elif isinstance(sys, tuple) and len(sys) == 2:
-        model = StateSpace.from_tf(*sys).to_scipy()
+        model = StateSpace.from_tf(*sys)
     elif isinstance(sys, tuple) and len(sys) == 4:
-        model = StateSpace(*sys).to_scipy()
+        model = StateSpace(*sys)
     else:
         raise TypeError("sys must be a StateSpace, a scipy.signal.lti, (num, den) or (A, B, C, D)")
     t = np.asarray(t, dtype=float)
@@ -241,12 +245,19 @@ def lsim(sys: Any, u: Any, t: Any, x0: Any = None, *, hold: str | None = None
     if u.shape[0] != t.size:
         raise ValueError(f"u has {u.shape[0]} samples but t has {t.size}; give one input "
                          f"sample per time")
+    if (u.shape[1] if u.ndim > 1 else 1) != model.n_inputs or u.ndim > 2:
+        raise ValueError(f"u has shape {u.shape} but the system has {model.n_inputs} "
+                         f"input(s): give u as (N,) for one input or (N, m), one column "
+                         f"per input")
+    if t[0] < 0:
+        raise ValueError(f"t starts at {t[0]:g} < 0; lsim's times start at 0 (or later, "
+                         f"with the input taken as zero before)")
     if not np.isfinite(u).all():
         raise ValueError("u holds NaN or infinite samples; the input must be finite")
     if x0 is not None and not np.isfinite(np.asarray(x0, dtype=float)).all():
         raise ValueError(f"x0 must be finite, got {x0!r}")
     with np.errstate(over="ignore", invalid="ignore"):
-        tout, y, x = _signal().lsim(model, u, t, X0=x0, interp=(hold == "foh"))
+        tout, y, x = _lsim(model, u, t, x0, foh=(hold == "foh"))
     if not (np.isfinite(y).all() and np.isfinite(x).all()):
         poles = np.linalg.eigvals(np.atleast_2d(model.A)) if np.size(model.A) else np.array([])
         unstable = poles[poles.real > 0]
@@ -259,6 +270,56 @@ def lsim(sys: Any, u: Any, t: Any, x0: Any = None, *, hold: str | None = None
     if x.ndim == 1:
         x = x[:, None]
     return np.asarray(y), tout, x
+
+
+def _lsim(model: StateSpace, U: np.ndarray, T: np.ndarray, X0: Any, foh: bool
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """scipy.signal.lsim's arithmetic, written out (the same numbers, bit for bit: tested),
+    so that a page calling :func:`lsim` does not import scipy.signal (about a second).
+
+    Each sample interval is the exact solution for the input held (``foh=False``) or
+    joined linearly (``foh=True``): the matrix exponential of the system augmented with
+    the input, ``[x(dt); u(dt)] = expm([[A dt, B dt], [0, 0]]) [x0; u0]``, transposed
+    because the states are rows; the states are advanced from ``t[0]`` with zero input
+    if it is later than 0. ``U`` (N,) or (N, m) and ``T`` are checked by the caller."""
+    from scipy import linalg
+
+    A, B, C, D = model.A, model.B, model.C, model.D
+    n_states, n_inputs, n_steps = A.shape[0], B.shape[1], T.size
+    X0 = np.zeros(n_states, A.dtype) if X0 is None else X0
+    xout = np.empty((n_steps, n_states), A.dtype)
+    if T[0] == 0:
+        xout[0] = X0
+    else:
+        xout[0] = np.dot(X0, linalg.expm(np.transpose(A) * T[0]))
+    dt = T[1] - T[0]
+    if not np.any(U):
+        expAT_dt = linalg.expm(A.T * dt)
+        for i in range(1, n_steps):
+            xout[i] = xout[i - 1] @ expAT_dt
+        return T, np.squeeze(xout @ C.T), np.squeeze(xout)
+    if U.ndim == 1:
+        U = U[:, np.newaxis]
+    if not foh:
+        M = np.vstack([np.hstack([A * dt, B * dt]),
+                       np.zeros((n_inputs, n_states + n_inputs))])
+        expMT = linalg.expm(M.T)
+        Ad = expMT[:n_states, :n_states]
+        Bd = expMT[n_states:, :n_states]
+        for i in range(1, n_steps):
+            xout[i] = xout[i - 1] @ Ad + U[i - 1] @ Bd
+    else:
+        M = np.vstack([np.hstack([A * dt, B * dt, np.zeros((n_states, n_inputs))]),
+                       np.hstack([np.zeros((n_inputs, n_states + n_inputs)),
+                                  np.identity(n_inputs)]),
+                       np.zeros((n_inputs, n_states + 2 * n_inputs))])
+        expMT = linalg.expm(M.T)
+        Ad = expMT[:n_states, :n_states]
+        Bd1 = expMT[n_states + n_inputs:, :n_states]
+        Bd0 = expMT[n_states:n_states + n_inputs, :n_states] - Bd1
+        for i in range(1, n_steps):
+            xout[i] = xout[i - 1] @ Ad + U[i - 1] @ Bd0 + U[i] @ Bd1
+    return T, np.squeeze(xout @ C.T) + np.squeeze(U @ D.T), np.squeeze(xout)
 
 
 def fit_sinusoid(t: Any, y: Any, omega: float) -> tuple[float, float]:
