@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import re
+import shutil
+import subprocess
+
+import pytest
 from docutils import nodes
 from sphinx import addnodes
 
@@ -69,3 +74,41 @@ def test_the_prefix_is_the_htmls():
 def test_only_ch6_tables_are_passed_to_latex_as_tables():
     assert ch6_latex.is_latex_table(Table(["a"], [["1"]])._repr_latex_())
     assert not ch6_latex.is_latex_table(r"\displaystyle G(s) = \frac{1}{s}")
+
+
+_PASSES_DOC = r"""\documentclass{article}
+\usepackage{xcolor}\usepackage{makeidx}\makeindex
+\def\PYG#1#2{\textcolor[rgb]{1,0,0}{#2}}
+%s
+\begin{document}
+\makeatletter\typeout{CODE: \ifx\PYG\chsix@plainPYG plain\else coloured\fi}\makeatother
+\PYG{k}{def}\index{def}
+\printindex
+\end{document}
+"""
+
+
+@pytest.mark.skipif(not (shutil.which("xelatex") and shutil.which("makeindex")),
+                    reason="needs xelatex and makeindex (TeX Live)")
+def test_code_is_coloured_in_the_last_of_latexmks_passes_only(tmp_path):
+    """latexmk's passes of a clean build: the first two set plain code, the third colours.
+
+    The third's inputs are the second's outputs (so latexmk stops after it); a build
+    that is not clean (its .aux and .ind from a finished build) colours every pass.
+    """
+    (tmp_path / "t.tex").write_text(_PASSES_DOC % ch6_latex.PASSES, encoding="utf-8")
+    (tmp_path / "t.aux").write_text("\\relax \n", encoding="utf-8")   # as latexmk does
+
+    def xelatex() -> str:
+        subprocess.run(["xelatex", "-interaction=batchmode", "-halt-on-error", "--no-pdf",
+                        "t.tex"], cwd=tmp_path, check=True, capture_output=True)
+        log = (tmp_path / "t.log").read_text(encoding="utf-8", errors="replace")
+        return re.search(r"CODE: (\w+)", log)[1]
+
+    first = xelatex()
+    subprocess.run(["makeindex", "-q", "t.idx"], cwd=tmp_path, check=True)
+    second = xelatex()
+    aux = (tmp_path / "t.aux").read_text(encoding="utf-8")
+    assert [first, second, xelatex()] == ["plain", "plain", "coloured"]
+    assert (tmp_path / "t.aux").read_text(encoding="utf-8") == aux
+    assert xelatex() == "coloured"

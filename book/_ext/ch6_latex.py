@@ -72,12 +72,30 @@ PREAMBLE = r"""
 \protected\def\sphinxstyletheadfamily{\sffamily\hyphenpenalty=10000 \exhyphenpenalty=10000 }
 % The table of contents is "Contents" (Sphinx names it after the first toctree caption).
 \addto\captionsenglish{\renewcommand{\contentsname}{Contents}}
-% make pdf: the first pass of a clean build (no .aux yet; latexmk runs three and keeps
-% the last) only collects the labels, contents and index entries: it sets the code
-% without its syntax colours and weights (FreeMono's bold is as wide: the same lines and
-% pages), which is most of the code's cost. Every later pass, so the PDF, has them.
-\IfFileExists{\jobname.aux}{}{\AtBeginDocument{\protected\def\PYG#1#2{{#2}}}}
 """
+
+#: The code colours of the last pass only (part of :data:`PREAMBLE`).
+PASSES = r"""
+% make pdf: the passes of a clean build before the last only collect the labels, contents
+% and index entries: they set the code without its syntax colours and weights (FreeMono's
+% bold and italic are as wide: the same lines and pages), about a quarter of a pass. Of
+% latexmk's three passes, the first (no .aux of a pass yet; latexmk writes a one-line
+% .aux before it) and the second (the first with the index, so the first whose contents
+% list the index: the third is run for that line) are these; the third, the PDF, has the
+% colours. Each pass writes into its .aux what it read: \chsix@coloured (an .aux of a
+% pass), \chsix@indexed (an index). A pass colours when its .aux says so for both (or
+% there is no index); a build that is not clean colours every pass.
+\makeatletter
+\protected\def\chsix@plainPYG#1#2{{#2}}
+\AtBeginDocument{%
+  \IfFileExists{\jobname.ind}{\immediate\write\@mainaux{\gdef\string\chsix@indexed{}}}%
+    {\gdef\chsix@indexed{}}%
+  \ifdefined\chsix@coloured\ifdefined\chsix@indexed\else\let\PYG\chsix@plainPYG\fi
+  \else\let\PYG\chsix@plainPYG\fi
+  \immediate\write\@mainaux{\gdef\string\chsix@coloured{}}}
+\makeatother
+"""
+PREAMBLE += PASSES
 
 
 def number_prefix(docname: str) -> str:
