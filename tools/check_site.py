@@ -483,8 +483,18 @@ def _check_pages(todo: queue.Queue, html: Path, base: str, refuse: int, shots: P
         # a page of the book loads in a second or two; under a heavy load of other work
         # the slowest (the claims index) can take many times that
         page.set_default_navigation_timeout(120_000)
-        page.on("console", lambda m: m.type == "error" and problems[current["page"]][
-            "console error"].append(f"{m.text} ({m.location.get('url', '')})"))
+        # index.html is jupyter-book's redirect to the first page and declares no icon
+        # (every page does: _config.yml's favicon), so Chromium may fetch /favicon.ico by
+        # itself there; whether its 404 reaches the console before the redirect is a matter
+        # of timing (seen once in a clean-clone run). That request is the browser's own.
+        browser_icon = base + "favicon.ico"
+
+        def console(m):
+            url = m.location.get("url", "")
+            if m.type == "error" and url != browser_icon:
+                problems[current["page"]]["console error"].append(f"{m.text} ({url})")
+
+        page.on("console", console)
         page.on("pageerror", lambda e: problems[current["page"]]["uncaught exception"]
                 .append(str(e)))
         page.on("requestfailed", lambda r: r.url.startswith(base) and problems[
