@@ -30,7 +30,8 @@ help:
 
 # The pinned set is installed by uv (pinned too, installed by pip): the same versions
 # pip would install, downloaded and unpacked in parallel and byte-compiled up front as
-# pip does (pip alone took about 90 s of CPU on one core here; uv about 10).
+# pip does. The compiling is most of the work (about 80 s of CPU either way here); pip
+# does it all on one core, uv on every core.
 $(STAMP): pyproject.toml requirements/constraints.txt
 	@$(PYTHON) -c 'import sys, venv, ensurepip; sys.exit(sys.version_info < (3, 11))' \
 	  >/dev/null 2>&1 || { \

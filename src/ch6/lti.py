@@ -198,8 +198,9 @@ def lsim(sys: Any, u: Any, t: Any, x0: Any = None, *, hold: str | None = None
         If ``hold`` is not given (it names the two choices).
     ValueError
         If ``hold`` is neither choice; if ``u`` is a single number (give one sample per time, e.g.
-        ``np.full(t.size, value)`` for a constant), has the wrong number of samples, or
-        ``u``, ``t`` or ``x0`` hold NaN or infinite values; or if the response overflows.
+        ``np.full(t.size, value)`` for a constant), has the wrong number of samples or
+        of columns (one per input), or ``u``, ``t`` or ``x0`` hold NaN or infinite
+        values; if ``t`` starts before 0; or if the response overflows.
         An unstable system is simulated as it is (its response grows, as in MATLAB);
         only when the response exceeds the floating-point range is it an error, which
         names the unstable poles.
